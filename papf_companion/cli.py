@@ -1,0 +1,113 @@
+"""The `papf-companion` command line: one subcommand per job.
+
+Errors a user can fix (bad file, bad value) print one line naming the problem and exit 2;
+they never end in a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from papf_companion.config.errors import ConfigError
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from papf_companion.config.scenario import load_planner_scenario
+    from papf_companion.kinematic import run_kinematic
+    from papf_companion.plots import plot_runs
+
+    scenario = load_planner_scenario(args.scenario)
+    params = scenario.params.with_variant(args.variant) if args.variant else scenario.params
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [
+        run_kinematic(scenario.start, goal, scenario.obstacles, params, scenario.max_steps)
+        for goal in scenario.goals
+    ]
+    doc: dict[str, object] = {
+        "scenario": scenario.name,
+        "variant": params.variant.value if params.variant else "custom",
+        "runs": [
+            {
+                "goal": {"x_m": g.x_m, "y_m": g.y_m},
+                "metrics": r.metrics.as_dict(),
+                "path": {
+                    "x_m": r.xy_m[:, 0].round(3).tolist(),
+                    "y_m": r.xy_m[:, 1].round(3).tolist(),
+                    "heading_enu_deg": (r.heading_enu_rad * 57.29577951308232).round(3).tolist(),
+                    "speed_mps": r.speed_mps.round(3).tolist(),
+                },
+            }
+            for g, r in zip(scenario.goals, runs, strict=True)
+        ],
+    }
+    if len(runs) == 1:  # the common case: metrics and path at the top level too
+        doc.update(doc["runs"][0]["metrics"])  # type: ignore[index]
+        doc["path"] = doc["runs"][0]["path"]  # type: ignore[index]
+    (out / "run.json").write_text(json.dumps(doc, indent=1) + "\n")
+    label = doc["variant"]
+    plot_runs(
+        runs,
+        [f"{label} goal {i}" for i in range(len(runs))] if len(runs) > 1 else [label],
+        scenario.obstacles,
+        scenario.goals,
+        params,
+        f"{scenario.name} ({label})",
+        out / "run.png",
+        profiles=len(runs) <= 6,
+    )
+    for g, r in zip(scenario.goals, runs, strict=True):
+        m = r.metrics
+        print(
+            f"goal ({g.x_m:.0f}, {g.y_m:.0f}): {m.status} in {m.steps} steps ({m.time_s:.1f} s), "
+            f"path {m.path_length_m:.1f} m, max turn {m.max_turn_deg_per_step:.2f} deg/step, "
+            f"min clearance {m.min_clearance_m:.1f} m"
+        )
+    print(f"wrote {out / 'run.json'} and {out / 'run.png'}")
+    return 0 if all(r.metrics.reached for r in runs) else 1
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from papf_companion.reproduce import reproduce
+
+    out = Path(args.out)
+    results = reproduce(out)
+    print((out / "table1.md").read_text(), end="")
+    for v, m in results["crescent"].items():
+        print(f"crescent {v}: {m['status']} after {m['steps']} steps")
+    for v, r in results["reachability"].items():
+        print(f"reachability {v}: {r['reached']} of {r['total']} goals reached")
+    print(f"wrote {out}/results.json, table1.md and figures")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="papf-companion", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("plan", help="run the planner on a scenario in the kinematic loop")
+    p.add_argument("scenario", help="planner scenario YAML (config/scenarios/)")
+    p.add_argument("--variant", choices=["tapf", "al", "al_va", "papf"], default=None)
+    p.add_argument("--out", required=True, help="output directory for run.json and run.png")
+    p.set_defaults(func=_cmd_plan)
+    r = sub.add_parser("reproduce", help="the paper's three experiments")
+    r.add_argument("--out", default="out/reproduce", help="output directory")
+    r.set_defaults(func=_cmd_reproduce)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ConfigError as exc:
+        print(f"papf-companion: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,150 @@
+"""Obstacles as shapely polygons, with the per-step geometry queries the fields need.
+
+Everything the planner asks of an obstacle at a vehicle position `q` is answered here, for all
+obstacles at once: the closest point of the outline (shapely, vectorised), whether `q` is inside
+(shapely), and the two tangent bearings of the outline seen from `q` (numpy over the vertices).
+Circles become regular polygons (64 vertices by default: distance error < 0.13 % of the radius)
+so there is one code path for every outline, concave ones included.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry.base import BaseGeometry
+
+from papf_companion.planning.angles import wrap_pi_array
+
+
+def circle_polygon(x_m: float, y_m: float, radius_m: float, vertices: int = 64) -> Polygon:
+    """A circle as a regular polygon; `vertices` must be a multiple of 4 (shapely quad_segs)."""
+    if not radius_m > 0.0 or not math.isfinite(radius_m):
+        raise ValueError(f"circle radius_m must be a finite number > 0, got {radius_m!r}")
+    return shapely.Point(x_m, y_m).buffer(radius_m, quad_segs=max(1, vertices // 4))
+
+
+@dataclass(frozen=True)
+class ObstacleQuery:
+    """Geometry of every obstacle seen from one position (arrays indexed by obstacle)."""
+
+    closest_xy_m: np.ndarray  # (N, 2) closest point of each outline
+    clearance_m: np.ndarray  # (N,) distance to that point (outline distance, also when inside)
+    inside: np.ndarray  # (N,) bool: the position is inside or on the obstacle
+    tangent_lo_rad: np.ndarray  # (N,) smaller tangent bearing (unwrapped, ENU)
+    tangent_hi_rad: np.ndarray  # (N,) larger tangent bearing; hi - lo < 2 pi outside
+
+
+class ObstacleSet:
+    """An immutable set of polygonal obstacles with flattened vertex arrays for fast queries."""
+
+    def __init__(self, polygons: Sequence[Polygon], names: Sequence[str] | None = None):
+        polys = list(polygons)
+        if names is None:
+            names = [f"obstacle_{i}" for i in range(len(polys))]
+        if len(names) != len(polys):
+            raise ValueError("names and polygons differ in length")
+        for name, poly in zip(names, polys, strict=True):
+            if not isinstance(poly, Polygon) or poly.is_empty:
+                raise ValueError(f"obstacle {name!r} must be a non-empty polygon")
+            if not poly.is_valid:
+                reason = shapely.is_valid_reason(poly)
+                raise ValueError(
+                    f"obstacle {name!r} is not a valid polygon ({reason}); "
+                    "list the vertices in order around the outline without self-crossing"
+                )
+        self.names: tuple[str, ...] = tuple(names)
+        self.polygons: tuple[Polygon, ...] = tuple(polys)
+        self._geoms = np.array(polys, dtype=object)
+        self._rings = np.array([p.exterior for p in polys], dtype=object)
+        shapely.prepare(self._geoms)
+        rings = [np.asarray(p.exterior.coords)[:-1] for p in polys]
+        counts = np.array([len(r) for r in rings], dtype=np.intp)
+        self._vertices = np.concatenate(rings) if rings else np.zeros((0, 2))
+        self._starts = np.concatenate(([0], np.cumsum(counts)[:-1])).astype(np.intp)
+        self._counts = counts
+        # Index of the next vertex around each ring, for the closing edge of the winding sum.
+        idx = np.arange(len(self._vertices))
+        nxt = idx + 1
+        if len(counts):
+            ends = self._starts + counts - 1
+            nxt[ends] = self._starts
+        self._next = nxt
+
+    @classmethod
+    def from_geometries(
+        cls, geometries: Iterable[BaseGeometry], names: Iterable[str] | None = None
+    ) -> ObstacleSet:
+        """Build from polygons or multipolygons (each part becomes its own obstacle)."""
+        polys: list[Polygon] = []
+        out_names: list[str] = []
+        name_list = list(names) if names is not None else None
+        for i, geom in enumerate(geometries):
+            name = name_list[i] if name_list is not None else f"obstacle_{i}"
+            if isinstance(geom, MultiPolygon):
+                for j, part in enumerate(geom.geoms):
+                    polys.append(part)
+                    out_names.append(f"{name}[{j}]")
+            else:
+                polys.append(geom)  # type: ignore[arg-type]
+                out_names.append(name)
+        return cls(polys, out_names)
+
+    def __len__(self) -> int:
+        return len(self.polygons)
+
+    def union(self, other: ObstacleSet) -> ObstacleSet:
+        """Both sets in one (used to add moving-obstacle footprints to static ones)."""
+        return ObstacleSet(self.polygons + other.polygons, self.names + other.names)
+
+    def contains(self, x_m: float, y_m: float) -> np.ndarray:
+        """(N,) bool: the point is inside or on the boundary of each obstacle."""
+        if not len(self):
+            return np.zeros(0, dtype=bool)
+        return shapely.intersects_xy(self._geoms, x_m, y_m)
+
+    def distances(self, x_m: float, y_m: float) -> np.ndarray:
+        """(N,) distance from the point to each obstacle (0 inside)."""
+        if not len(self):
+            return np.zeros(0)
+        return shapely.distance(self._geoms, shapely.Point(x_m, y_m))
+
+    def query(self, x_m: float, y_m: float) -> ObstacleQuery:
+        """Closest points, clearances, inside flags and tangent bearings from (x_m, y_m)."""
+        n = len(self)
+        if n == 0:
+            empty = np.zeros(0)
+            return ObstacleQuery(np.zeros((0, 2)), empty, empty.astype(bool), empty, empty)
+        point = shapely.Point(x_m, y_m)
+        lines = shapely.shortest_line(self._rings, point)
+        closest = shapely.get_coordinates(lines)[0::2]
+        delta = closest - (x_m, y_m)
+        clearance = np.hypot(delta[:, 0], delta[:, 1])
+        inside = shapely.intersects_xy(self._geoms, x_m, y_m)
+        lo, hi = self._tangents(x_m, y_m)
+        return ObstacleQuery(closest, clearance, inside, lo, hi)
+
+    def _tangents(self, x_m: float, y_m: float) -> tuple[np.ndarray, np.ndarray]:
+        """Extreme bearings of each outline seen from the point.
+
+        The bearing to each vertex is unwrapped along the ring (each edge, seen from outside,
+        spans less than pi, so the wrapped step between neighbours is the true step). The min
+        and max of the unwrapped bearings are the two tangent lines, which stays right for
+        concave outlines that wrap more than pi around the viewer (inside a crescent's bay).
+        """
+        v = self._vertices
+        bearings = np.arctan2(v[:, 1] - y_m, v[:, 0] - x_m)
+        steps = wrap_pi_array(bearings[self._next] - bearings)
+        # Unwrapped bearing of vertex k of a ring = bearing of its first vertex + the steps
+        # before k. One cumsum over all rings, re-based at each ring start.
+        csum = np.cumsum(steps)
+        before = np.concatenate(([0.0], csum[:-1]))
+        ring_offset = np.repeat(before[self._starts], self._counts)
+        unwrapped = np.repeat(bearings[self._starts], self._counts) + (before - ring_offset)
+        lo = np.minimum.reduceat(unwrapped, self._starts)
+        hi = np.maximum.reduceat(unwrapped, self._starts)
+        return lo, hi

@@ -1,0 +1,273 @@
+"""One PAPF planner step: `plan(inputs, params, memory) -> (output, memory)`.
+
+Pure: no I/O, no clock, no logging. The only state that crosses steps (the progress watchdog)
+is passed in and handed back explicitly, so a run is a fold over steps and is reproducible.
+
+Order of one step (the paper's Chart 1): attractive + repulsive forces give the ideal heading
+theta_v; the predictive force, built on theta_v, is added to give the desired heading; velocity
+adjustment picks the speed from the desired turn; the angle limit saturates the turn.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+
+from papf_companion.planning import fields
+from papf_companion.planning.angles import wrap_pi
+from papf_companion.planning.limits import (
+    SpeedBand,
+    angle_limit,
+    ideal_turn,
+    speed_band,
+    velocity_adjustment,
+)
+from papf_companion.planning.obstacles import ObstacleSet
+from papf_companion.planning.params import PlannerParams
+
+
+class Status(StrEnum):
+    """What the caller should do with the output (the safety layer keys on this)."""
+
+    OK = "ok"  # steer the heading at the speed
+    REACHED = "reached"  # within the goal's acceptance radius: stop or take the next goal
+    STALLED = "stalled"  # local minimum or no progress: hold and report
+    NO_SAFE_COMMAND = "no_safe_command"  # bad input or unreachable goal: hold
+    INSIDE_OBSTACLE = "inside_obstacle"  # the vehicle is inside an obstacle: hold
+
+
+@dataclass(frozen=True)
+class OwnShip:
+    """Own-ship pose in local ENU metres; heading counter-clockwise from east."""
+
+    x_m: float
+    y_m: float
+    heading_enu_rad: float
+    speed_mps: float
+
+
+@dataclass(frozen=True)
+class Goal:
+    x_m: float
+    y_m: float
+    acceptance_radius_m: float = 5.0
+
+
+@dataclass(frozen=True)
+class PlannerInputs:
+    own: OwnShip
+    goal: Goal
+    obstacles: ObstacleSet
+
+
+@dataclass(frozen=True)
+class PlannerMemory:
+    """The progress watchdog, carried between steps by the caller."""
+
+    goal_xy_m: tuple[float, float] | None = None
+    best_goal_distance_m: float = math.inf
+    steps_without_progress: int = 0
+
+
+@dataclass(frozen=True)
+class ForceTerms:
+    """Each force term summed over obstacles, ENU (fx, fy); the diagnostics of one step."""
+
+    attractive: tuple[float, float] = (0.0, 0.0)
+    repulsive_1: tuple[float, float] = (0.0, 0.0)
+    repulsive_2: tuple[float, float] = (0.0, 0.0)
+    predictive_1: tuple[float, float] = (0.0, 0.0)
+    predictive_2: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def total(self) -> tuple[float, float]:
+        terms = (
+            self.attractive,
+            self.repulsive_1,
+            self.repulsive_2,
+            self.predictive_1,
+            self.predictive_2,
+        )
+        return (sum(t[0] for t in terms), sum(t[1] for t in terms))
+
+
+@dataclass(frozen=True)
+class PlannerOutput:
+    status: Status
+    reason: str
+    heading_enu_rad: float  # the command: heading after the angle limit
+    speed_mps: float  # the command: 0 unless status is OK
+    heading_ideal_rad: float = math.nan  # theta_v: attractive + repulsive
+    heading_desired_rad: float = math.nan  # with the predictive force
+    turn_ideal_rad: float = 0.0  # eq 6
+    turn_rad: float = 0.0  # eq 7, after the angle limit
+    band: SpeedBand = SpeedBand.CONSTANT
+    goal_distance_m: float = math.nan
+    min_clearance_m: float = math.inf
+    nearest_obstacle: str = ""
+    forces: ForceTerms = field(default_factory=ForceTerms)
+
+
+def _hold(status: Status, reason: str, own: OwnShip, **extra: object) -> PlannerOutput:
+    heading = own.heading_enu_rad if math.isfinite(own.heading_enu_rad) else 0.0
+    return PlannerOutput(status, reason, heading, 0.0, **extra)  # type: ignore[arg-type]
+
+
+def _non_finite(inputs: PlannerInputs) -> str | None:
+    own, goal = inputs.own, inputs.goal
+    values = {
+        "own.x_m": own.x_m,
+        "own.y_m": own.y_m,
+        "own.heading_enu_rad": own.heading_enu_rad,
+        "own.speed_mps": own.speed_mps,
+        "goal.x_m": goal.x_m,
+        "goal.y_m": goal.y_m,
+        "goal.acceptance_radius_m": goal.acceptance_radius_m,
+    }
+    for name, value in values.items():
+        if not math.isfinite(value):
+            return f"non-finite input {name}={value!r}"
+    if goal.acceptance_radius_m <= 0.0:
+        return f"goal.acceptance_radius_m must be > 0, got {goal.acceptance_radius_m}"
+    return None
+
+
+def _vec(v: np.ndarray) -> tuple[float, float]:
+    return (float(v[0]), float(v[1]))
+
+
+def plan(
+    inputs: PlannerInputs, params: PlannerParams, memory: PlannerMemory | None = None
+) -> tuple[PlannerOutput, PlannerMemory]:
+    """One planner step. Never raises on bad inputs: the status says what went wrong."""
+    memory = memory or PlannerMemory()
+    own, goal, obstacles = inputs.own, inputs.goal, inputs.obstacles
+    bad = _non_finite(inputs)
+    if bad is not None:
+        return _hold(Status.NO_SAFE_COMMAND, bad, own), memory
+
+    if len(obstacles):
+        goal_clearance = obstacles.distances(goal.x_m, goal.y_m)
+        blocked = np.flatnonzero(goal_clearance <= params.goal_clearance_m)
+        if blocked.size:
+            name = obstacles.names[int(blocked[0])]
+            return _hold(
+                Status.NO_SAFE_COMMAND,
+                f"goal ({goal.x_m:.1f}, {goal.y_m:.1f}) is inside or within "
+                f"{params.goal_clearance_m} m of obstacle {name!r}; move the goal",
+                own,
+            ), memory
+
+    q = np.array([own.x_m, own.y_m])
+    g = np.array([goal.x_m, goal.y_m])
+    goal_distance = math.hypot(g[0] - q[0], g[1] - q[1])
+    query = obstacles.query(own.x_m, own.y_m)
+    nearest = ""
+    min_clearance = math.inf
+    if len(obstacles):
+        i_near = int(np.argmin(np.where(query.inside, -1.0, query.clearance_m)))
+        nearest = obstacles.names[i_near]
+        min_clearance = 0.0 if query.inside[i_near] else float(query.clearance_m[i_near])
+        if query.inside.any():
+            return _hold(
+                Status.INSIDE_OBSTACLE,
+                f"vehicle is inside obstacle {nearest!r}",
+                own,
+                goal_distance_m=goal_distance,
+                min_clearance_m=0.0,
+                nearest_obstacle=nearest,
+            ), memory
+
+    diag = {
+        "goal_distance_m": goal_distance,
+        "min_clearance_m": min_clearance,
+        "nearest_obstacle": nearest,
+    }
+    if goal_distance <= goal.acceptance_radius_m:
+        return _hold(Status.REACHED, "goal reached", own, **diag), PlannerMemory()
+
+    # Attractive + repulsive (eqs 1-4) -> ideal heading theta_v.
+    f_att = fields.attractive_force(q, g, params.k_att, params.d_goal_parabolic_m)
+    f_rep1, f_rep2 = fields.repulsive_forces(
+        q,
+        query.closest_xy_m,
+        query.clearance_m,
+        g,
+        params.k_rep,
+        params.d_rep_m,
+        params.rep_goal_exponent,
+    )
+    rep1 = f_rep1.sum(axis=0) if len(obstacles) else np.zeros(2)
+    rep2 = f_rep2.sum(axis=0) if len(obstacles) else np.zeros(2)
+    f_ideal = f_att + rep1 + rep2
+    heading_ideal = math.atan2(f_ideal[1], f_ideal[0])  # eq 4c, as atan2(Fy, Fx)
+
+    # Predictive (eqs 8-10), on the ideal heading.
+    prd1 = prd2 = np.zeros(2)
+    if params.predictive and len(obstacles):
+        tb, dev = fields.bisector_deviation(
+            query.tangent_lo_rad, query.tangent_hi_rad, heading_ideal
+        )
+        f_prd1, f_prd2 = fields.predictive_forces(
+            q, query.closest_xy_m, query.clearance_m, tb, dev, params.k_prd, params.d_prd_m
+        )
+        prd1, prd2 = f_prd1.sum(axis=0), f_prd2.sum(axis=0)
+    f_total = f_ideal + prd1 + prd2
+    forces = ForceTerms(_vec(f_att), _vec(rep1), _vec(rep2), _vec(prd1), _vec(prd2))
+    diag["forces"] = forces
+    diag["heading_ideal_rad"] = heading_ideal
+
+    if math.hypot(f_total[0], f_total[1]) < params.force_epsilon:
+        return _hold(Status.STALLED, "net force vanished: local minimum", own, **diag), memory
+
+    # Progress watchdog: no approach by stall_progress_m within the window -> stalled.
+    if memory.goal_xy_m != (goal.x_m, goal.y_m):
+        memory = PlannerMemory(goal_xy_m=(goal.x_m, goal.y_m))
+    if goal_distance < memory.best_goal_distance_m - params.stall_progress_m:
+        memory = PlannerMemory(memory.goal_xy_m, goal_distance, 0)
+    else:
+        memory = PlannerMemory(
+            memory.goal_xy_m, memory.best_goal_distance_m, memory.steps_without_progress + 1
+        )
+    if memory.steps_without_progress >= params.stall_window_steps:
+        return _hold(
+            Status.STALLED,
+            f"no progress toward the goal for {params.stall_window_s:.0f} s: local minimum",
+            own,
+            **diag,
+        ), memory
+
+    heading_desired = math.atan2(f_total[1], f_total[0])
+    turn_ideal = ideal_turn(heading_desired, own.heading_enu_rad)
+    turn = (
+        angle_limit(turn_ideal, params.max_turn_per_step_rad) if params.angle_limit else turn_ideal
+    )
+    if params.velocity_adjustment:
+        band = speed_band(turn_ideal, params.va_theta1_rad, params.va_theta2_rad)
+        speed = velocity_adjustment(
+            own.speed_mps,
+            band,
+            params.min_speed_mps,
+            params.cruise_speed_mps,
+            params.max_speed_mps,
+            params.accel_mps2,
+            params.decel_mps2,
+            params.dt_s,
+        )
+    else:
+        band, speed = SpeedBand.CONSTANT, params.cruise_speed_mps
+    heading = wrap_pi(own.heading_enu_rad + turn)
+    return PlannerOutput(
+        Status.OK,
+        "",
+        heading,
+        speed,
+        heading_desired_rad=heading_desired,
+        turn_ideal_rad=turn_ideal,
+        turn_rad=turn,
+        band=band,
+        **diag,  # type: ignore[arg-type]
+    ), memory
