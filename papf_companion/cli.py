@@ -71,10 +71,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from papf_companion.reproduce import reproduce
+    from papf_companion.reproduce import reproduce, sensitivity, sensitivity_markdown
 
     out = Path(args.out)
     results = reproduce(out)
+    if args.sensitivity:
+        rows = sensitivity()
+        (out / "sensitivity.json").write_text(json.dumps(rows, indent=2) + "\n")
+        (out / "sensitivity.md").write_text(sensitivity_markdown(rows))
+        print(sensitivity_markdown(rows), end="")
     print((out / "table1.md").read_text(), end="")
     for v, m in results["crescent"].items():
         print(f"crescent {v}: {m['status']} after {m['steps']} steps")
@@ -94,6 +99,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_plan)
     r = sub.add_parser("reproduce", help="the paper's three experiments")
     r.add_argument("--out", default="out/reproduce", help="output directory")
+    r.add_argument(
+        "--sensitivity", action="store_true",
+        help="also sweep the predictive range d_prd and write sensitivity.json/.md",
+    )
     r.set_defaults(func=_cmd_reproduce)
     return parser
 

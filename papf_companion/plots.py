@@ -96,7 +96,7 @@ def plot_runs(
         ax.legend(loc="best", fontsize=8)
     if profiles:
         for run, label in zip(runs, labels, strict=True):
-            ax_h.plot(np.degrees(np.unwrap(run.heading_enu_rad)), lw=1.1, label=label)
+            ax_h.plot(np.degrees(run.heading_enu_rad), lw=1.1, label=label)  # (-180, 180]
             ax_v.plot(run.speed_mps, lw=1.1, label=label)
         ax_h.set_ylabel("heading (deg, ENU)")
         ax_v.set_ylabel("speed (m/s)")

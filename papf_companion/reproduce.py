@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -142,3 +142,46 @@ def reproduce(out_dir: Path, experiments: Experiments | None = None) -> dict[str
             profiles=False,
         )
     return results
+
+
+SENSITIVITY_D_PRD_M = (30.0, 40.0, 50.0, 60.0, 80.0, 100.0)
+
+
+def sensitivity(experiments: Experiments | None = None) -> list[dict[str, Any]]:
+    """PAPF outcomes as d_prd varies (K_prd fixed): how much the results hang on that choice."""
+    experiments = experiments or load_experiments()
+    rows = []
+    for d_prd in SENSITIVITY_D_PRD_M:
+
+        def papf(s: PlannerScenario, goal_index: int = 0, d: float = d_prd) -> Run:
+            params = replace(s.params.with_variant("papf"), d_prd_m=d)
+            return run_kinematic(s.start, s.goals[goal_index], s.obstacles, params, s.max_steps)
+
+        t1 = papf(experiments.table1).metrics
+        cr = papf(experiments.crescent).metrics
+        reach = [papf(experiments.reachability, i).metrics.reached
+                 for i in range(len(experiments.reachability.goals))]
+        rows.append({
+            "d_prd_m": d_prd,
+            "table1_steps": t1.steps,
+            "table1_reached": t1.reached,
+            "table1_min_clearance_m": round(t1.min_clearance_m, 2),
+            "crescent_reached": cr.reached,
+            "crescent_status": cr.status,
+            "reachability_reached": sum(reach),
+        })
+    return rows
+
+
+def sensitivity_markdown(rows: list[dict[str, Any]]) -> str:
+    lines = [
+        "| d_prd (m) | Table 1 steps | Table 1 min clearance (m) | crescent | reachability |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows:
+        crescent = "reached" if r["crescent_reached"] else r["crescent_status"]
+        lines.append(
+            f"| {r['d_prd_m']:g} | {r['table1_steps']} | {r['table1_min_clearance_m']} | "
+            f"{crescent} | {r['reachability_reached']} of 11 |"
+        )
+    return "\n".join(lines) + "\n"

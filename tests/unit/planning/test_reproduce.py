@@ -1,0 +1,130 @@
+"""The paper's three experiments: the outcomes docs/reproduction.md reports."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from papf_companion.planning import PlannerParams
+from papf_companion.reproduce import reproduce
+
+METRIC_KEYS = {
+    "reached",
+    "status",
+    "steps",
+    "time_s",
+    "path_length_m",
+    "max_turn_deg_per_step",
+    "total_heading_change_deg",
+    "heading_reversals",
+    "min_clearance_m",
+}
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory) -> dict:
+    out = tmp_path_factory.mktemp("reproduce")
+    reproduce(out)
+    doc = json.loads((out / "results.json").read_text())
+    doc["_out"] = str(out)
+    return doc
+
+
+def test_results_have_exactly_the_documented_shape(results: dict) -> None:
+    assert set(results) - {"_out"} == {"table1", "crescent", "reachability"}
+    assert set(results["table1"]) == {"tapf", "al", "al_va", "papf"}
+    assert set(results["crescent"]) == {"tapf", "papf"}
+    assert set(results["reachability"]) == {"tapf", "papf"}
+    for m in [*results["table1"].values(), *results["crescent"].values()]:
+        assert set(m) >= METRIC_KEYS
+    for r in results["reachability"].values():
+        assert r["total"] == 11 and len(r["runs"]) == 11
+        assert r["reached"] == sum(run["reached"] for run in r["runs"])
+    out = Path(results["_out"])
+    for name in (
+        "table1.md",
+        "table1.png",
+        "crescent.png",
+        "reachability_tapf.png",
+        "reachability_papf.png",
+    ):
+        assert (out / name).stat().st_size > 0
+
+
+def test_table1_claims(results: dict) -> None:
+    t = results["table1"]
+    limit_deg = math.degrees(PlannerParams().max_turn_per_step_rad)
+    assert all(m["reached"] for m in t.values())
+    assert t["tapf"]["max_turn_deg_per_step"] > 3 * limit_deg  # TAPF turns sharply
+    # AL: max turn down to the limit at about TAPF's steps (paper: +0.2 %).
+    assert t["al"]["max_turn_deg_per_step"] <= limit_deg + 1e-9
+    assert abs(t["al"]["steps"] / t["tapf"]["steps"] - 1) < 0.05
+    # AL+VA: far fewer steps (paper: -45 %; ours: see docs/reproduction.md).
+    assert t["al_va"]["steps"] / t["tapf"]["steps"] < 0.7
+    # PAPF: fewest steps, max turn at the AL limit, the smoothest path.
+    assert t["papf"]["steps"] < min(t[v]["steps"] for v in ("tapf", "al", "al_va"))
+    assert t["papf"]["max_turn_deg_per_step"] <= limit_deg + 1e-9
+    assert t["papf"]["total_heading_change_deg"] < min(
+        t[v]["total_heading_change_deg"] for v in ("tapf", "al", "al_va")
+    )
+
+
+def test_crescent_traps_tapf_and_papf_escapes(results: dict) -> None:
+    c = results["crescent"]
+    assert not c["tapf"]["reached"] and c["tapf"]["status"] == "stalled"
+    assert c["papf"]["reached"] and c["papf"]["min_clearance_m"] > 0
+
+
+def test_reachability_tapf_some_papf_all(results: dict) -> None:
+    r = results["reachability"]
+    assert 0 < r["tapf"]["reached"] < 11
+    # TAPF fails exactly in the island's shadow, where start, island and goal line up.
+    for run in r["tapf"]["runs"]:
+        in_shadow = abs(run["goal"]["y_m"]) <= 50.0
+        assert run["reached"] is not in_shadow
+    assert r["papf"]["reached"] == 11
+    assert all(run["min_clearance_m"] > 0 for run in r["papf"]["runs"])
+
+
+def test_cli_plan_writes_run_json_and_png(tmp_path: Path) -> None:
+    root = Path(__file__).resolve().parents[3]
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "papf_companion.cli",
+            "plan",
+            str(root / "config/scenarios/table1.yaml"),
+            "--variant",
+            "al",
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads((tmp_path / "run.json").read_text())
+    assert set(doc) >= METRIC_KEYS and doc["variant"] == "al" and doc["reached"] is True
+    assert len(doc["path"]["x_m"]) == doc["steps"] + 1
+    assert (tmp_path / "run.png").stat().st_size > 10_000
+
+
+def test_cli_bad_scenario_exits_2_with_one_line(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nstart: {x_m: 0, y_m: 0}\ngoal: {x_m: 1, y_m: 1}\nwind: 3\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "papf_companion.cli", "plan", str(bad), "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2
+    assert "wind" in proc.stderr and "unknown key" in proc.stderr
+    assert "Traceback" not in proc.stderr
