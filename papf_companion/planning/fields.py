@@ -41,6 +41,22 @@ def attractive_force(q: np.ndarray, goal: np.ndarray, k_att: float, d_g_m: float
     return (d_g_m * k_att / d) * delta
 
 
+def attractive_force_xy(
+    q: tuple[float, float], goal: tuple[float, float], k_att: float, d_g_m: float
+) -> tuple[float, float]:
+    """`attractive_force` on plain float pairs: the planner's per-step path.
+
+    The same operations in the same order, so the same bits, without the 2-element arrays
+    whose construction costs more than the arithmetic.
+    """
+    dx, dy = goal[0] - q[0], goal[1] - q[1]
+    d = math.hypot(dx, dy)
+    if d <= d_g_m:
+        return k_att * dx, k_att * dy
+    scale = d_g_m * k_att / d
+    return scale * dx, scale * dy
+
+
 def repulsive_potential(
     rho_m: np.ndarray, d_goal_m: float, k_rep: float, d_o_m: float, n: float
 ) -> np.ndarray:
@@ -124,3 +140,46 @@ def predictive_forces(
     ang = bisector_rad + side
     f2 = u[:, None] * np.column_stack((np.cos(ang), np.sin(ang)))
     return f1, f2
+
+
+def predictive_force_sums(
+    q: tuple[float, float],
+    closest: np.ndarray,
+    rho_m: np.ndarray,
+    tangent_lo_rad: np.ndarray,
+    tangent_hi_rad: np.ndarray,
+    heading_ideal_rad: float,
+    k_prd: float,
+    d_prd_m: float,
+) -> tuple[float, float, float, float]:
+    """F_prd1 and F_prd2 summed over obstacles, as (f1x, f1y, f2x, f2y): the planner's path."""
+    tb, dev = bisector_deviation(tangent_lo_rad, tangent_hi_rad, heading_ideal_rad)
+    f1, f2 = predictive_forces(np.array(q), closest, rho_m, tb, dev, k_prd, d_prd_m)
+    f1x, f1y = np.add.reduce(f1, axis=0).tolist()
+    f2x, f2y = np.add.reduce(f2, axis=0).tolist()
+    return f1x, f1y, f2x, f2y
+
+
+def repulsive_force_sums(
+    q: tuple[float, float],
+    closest: np.ndarray,
+    rho_m: np.ndarray,
+    goal: tuple[float, float],
+    k_rep: float,
+    d_o_m: float,
+    n: float,
+) -> tuple[float, float, float, float]:
+    """F_rep1 and F_rep2 summed over obstacles, as (f1x, f1y, f2x, f2y).
+
+    The planner's per-step path: `repulsive_forces` on just the obstacles within d_o (the
+    others contribute exact zeros), which are usually none or a few.
+    """
+    active = (rho_m <= d_o_m).nonzero()[0]
+    if not active.size:
+        return 0.0, 0.0, 0.0, 0.0
+    f1, f2 = repulsive_forces(
+        np.array(q), closest[active], rho_m[active], np.array(goal), k_rep, d_o_m, n
+    )
+    f1x, f1y = np.add.reduce(f1, axis=0).tolist()
+    f2x, f2y = np.add.reduce(f2, axis=0).tolist()
+    return f1x, f1y, f2x, f2y

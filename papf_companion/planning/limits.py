@@ -47,12 +47,14 @@ def velocity_adjustment(
     dt_s: float,
 ) -> float:
     """Algorithm 1: move the speed toward the band's target within the accel/decel limits."""
-    target = {
-        SpeedBand.ACCELERATE: v_max_mps,
-        SpeedBand.REGRESS: v_c_mps,
-        SpeedBand.DECELERATE: v_min_mps,
-        SpeedBand.CONSTANT: v_c_mps,
-    }[band]
+    if band == SpeedBand.ACCELERATE:
+        target = v_max_mps
+    elif band == SpeedBand.DECELERATE:
+        target = v_min_mps
+    elif band == SpeedBand.REGRESS or band == SpeedBand.CONSTANT:
+        target = v_c_mps
+    else:
+        raise KeyError(band)
     if target > speed_mps:
         return min(target, speed_mps + accel_mps2 * dt_s)
     return max(target, speed_mps - decel_mps2 * dt_s)

@@ -20,6 +20,10 @@ from shapely.geometry.base import BaseGeometry
 
 from papf_companion.planning.angles import wrap_pi_array
 
+# Entries kept by `ObstacleSet.first_within` before its memo starts afresh.
+_WITHIN_MEMO_SIZE = 64
+_UNKNOWN = object()  # memo miss marker (None is a valid answer)
+
 
 def circle_polygon(x_m: float, y_m: float, radius_m: float, vertices: int = 64) -> Polygon:
     """A circle as a regular polygon; `vertices` must be a multiple of 4 (shapely quad_segs)."""
@@ -74,6 +78,13 @@ class ObstacleSet:
             ends = self._starts + counts - 1
             nxt[ends] = self._starts
         self._next = nxt
+        # Contiguous vertex columns: the per-step bearing arithmetic reads them directly.
+        self._vx = np.ascontiguousarray(self._vertices[:, 0])
+        self._vy = np.ascontiguousarray(self._vertices[:, 1])
+        # Memo of `first_within`, keyed by (x, y, distance). The answer depends only on the
+        # (immutable) outlines and the key, so caching it keeps every query a pure function;
+        # a planner asks the same question about its goal at every step of a leg.
+        self._within_memo: dict[tuple[float, float, float], int | None] = {}
 
     @classmethod
     def from_geometries(
@@ -111,22 +122,48 @@ class ObstacleSet:
         """(N,) distance from the point to each obstacle (0 inside)."""
         if not len(self):
             return np.zeros(0)
-        return shapely.distance(self._geoms, shapely.Point(x_m, y_m))
+        return shapely.distance(self._geoms, shapely.points((x_m, y_m)))
+
+    def first_within(self, x_m: float, y_m: float, distance_m: float) -> int | None:
+        """Index of the first obstacle within `distance_m` of the point (inside counts), or None.
+
+        Memoised per (point, distance): the planner checks its goal against the obstacles at
+        every step, and the goal and the obstacles rarely change within a run. The memo is
+        bounded (cleared when full) so a caller that moves its goal every step cannot grow it.
+        """
+        key = (x_m, y_m, distance_m)
+        memo = self._within_memo
+        found = memo.get(key, _UNKNOWN)  # one lookup: safe if another thread clears the memo
+        if found is not _UNKNOWN:
+            return found  # type: ignore[return-value]
+        hits = np.flatnonzero(self.distances(x_m, y_m) <= distance_m)
+        index = int(hits[0]) if hits.size else None
+        if len(memo) >= _WITHIN_MEMO_SIZE:
+            memo.clear()
+        memo[key] = index
+        return index
 
     def query(self, x_m: float, y_m: float) -> ObstacleQuery:
         """Closest points, clearances, inside flags and tangent bearings from (x_m, y_m)."""
-        n = len(self)
-        if n == 0:
+        return ObstacleQuery(*self.query_arrays(x_m, y_m))
+
+    def query_arrays(
+        self, x_m: float, y_m: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """`query` as a tuple (closest, clearance, inside, lo, hi) in `ObstacleQuery` order.
+
+        The planner calls this every step; a plain tuple spares it building the dataclass.
+        """
+        if not len(self):
             empty = np.zeros(0)
-            return ObstacleQuery(np.zeros((0, 2)), empty, empty.astype(bool), empty, empty)
-        point = shapely.Point(x_m, y_m)
-        lines = shapely.shortest_line(self._rings, point)
+            return np.zeros((0, 2)), empty, empty.astype(bool), empty, empty
+        lines = shapely.shortest_line(self._rings, shapely.points((x_m, y_m)))
         closest = shapely.get_coordinates(lines)[0::2]
         delta = closest - (x_m, y_m)
         clearance = np.hypot(delta[:, 0], delta[:, 1])
         inside = shapely.intersects_xy(self._geoms, x_m, y_m)
         lo, hi = self._tangents(x_m, y_m)
-        return ObstacleQuery(closest, clearance, inside, lo, hi)
+        return closest, clearance, inside, lo, hi
 
     def _tangents(self, x_m: float, y_m: float) -> tuple[np.ndarray, np.ndarray]:
         """Extreme bearings of each outline seen from the point.
@@ -136,15 +173,19 @@ class ObstacleSet:
         and max of the unwrapped bearings are the two tangent lines, which stays right for
         concave outlines that wrap more than pi around the viewer (inside a crescent's bay).
         """
-        v = self._vertices
-        bearings = np.arctan2(v[:, 1] - y_m, v[:, 0] - x_m)
-        steps = wrap_pi_array(bearings[self._next] - bearings)
-        # Unwrapped bearing of vertex k of a ring = bearing of its first vertex + the steps
-        # before k. One cumsum over all rings, re-based at each ring start.
-        csum = np.cumsum(steps)
-        before = np.concatenate(([0.0], csum[:-1]))
-        ring_offset = np.repeat(before[self._starts], self._counts)
-        unwrapped = np.repeat(bearings[self._starts], self._counts) + (before - ring_offset)
-        lo = np.minimum.reduceat(unwrapped, self._starts)
-        hi = np.maximum.reduceat(unwrapped, self._starts)
+        starts = self._starts
+        bearings = np.arctan2(self._vy - y_m, self._vx - x_m)
+        steps = wrap_pi_array(bearings.take(self._next) - bearings)
+        # Unwrapped bearing of vertex k of ring r = bearing of the ring's first vertex s plus
+        # the steps from s to k: first[r] + (before[k] - before[s]), with before[k] the sum of
+        # all steps ahead of k (one cumsum over all rings). Rounding is monotonic, so the
+        # minimum over k of that sum is the same sum taken at the minimum of before[k]: the
+        # extremes come from a per-ring min/max of `before`, with no per-vertex re-basing.
+        before = np.empty_like(steps)
+        before[0] = 0.0
+        np.add.accumulate(steps[:-1], out=before[1:])  # = cumsum, without its wrapper
+        first = bearings.take(starts)
+        offset = before.take(starts)
+        lo = first + (np.minimum.reduceat(before, starts) - offset)
+        hi = first + (np.maximum.reduceat(before, starts) - offset)
         return lo, hi

@@ -20,6 +20,8 @@ class Variant(StrEnum):
     PAPF = "papf"
 
 
+MAX_REP_GOAL_EXPONENT = 4.0  # n in d^n; the paper's n is small, and d^n must stay finite
+
 _SWITCHES: dict[Variant, tuple[bool, bool, bool]] = {
     Variant.TAPF: (False, False, False),
     Variant.AL: (True, False, False),
@@ -123,6 +125,11 @@ class PlannerParams:
                 raise ValueError(
                     f"planner parameter {name} must be >= 0, got {getattr(self, name)}"
                 )
+        if self.rep_goal_exponent > MAX_REP_GOAL_EXPONENT:
+            raise ValueError(
+                f"planner parameter rep_goal_exponent must be <= {MAX_REP_GOAL_EXPONENT:g} "
+                f"(d^n overflows beyond), got {self.rep_goal_exponent}"
+            )
         if not 0.0 <= self.va_theta1_rad <= self.va_theta2_rad <= math.pi:
             raise ValueError(
                 "planner parameters need 0 <= va_theta1_rad <= va_theta2_rad <= pi, got "

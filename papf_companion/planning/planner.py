@@ -14,8 +14,6 @@ import math
 from dataclasses import dataclass, field
 from enum import StrEnum
 
-import numpy as np
-
 from papf_companion.planning import fields
 from papf_companion.planning.angles import wrap_pi
 from papf_companion.planning.limits import (
@@ -118,6 +116,17 @@ def _hold(status: Status, reason: str, own: OwnShip, **extra: object) -> Planner
 
 def _non_finite(inputs: PlannerInputs) -> str | None:
     own, goal = inputs.own, inputs.goal
+    if (
+        math.isfinite(own.x_m)
+        and math.isfinite(own.y_m)
+        and math.isfinite(own.heading_enu_rad)
+        and math.isfinite(own.speed_mps)
+        and math.isfinite(goal.x_m)
+        and math.isfinite(goal.y_m)
+        and math.isfinite(goal.acceptance_radius_m)
+        and goal.acceptance_radius_m > 0.0
+    ):
+        return None  # the common case, checked without building the message table below
     values = {
         "own.x_m": own.x_m,
         "own.y_m": own.y_m,
@@ -130,30 +139,30 @@ def _non_finite(inputs: PlannerInputs) -> str | None:
     for name, value in values.items():
         if not math.isfinite(value):
             return f"non-finite input {name}={value!r}"
-    if goal.acceptance_radius_m <= 0.0:
-        return f"goal.acceptance_radius_m must be > 0, got {goal.acceptance_radius_m}"
-    return None
-
-
-def _vec(v: np.ndarray) -> tuple[float, float]:
-    return (float(v[0]), float(v[1]))
+    return f"goal.acceptance_radius_m must be > 0, got {goal.acceptance_radius_m}"
 
 
 def plan(
     inputs: PlannerInputs, params: PlannerParams, memory: PlannerMemory | None = None
 ) -> tuple[PlannerOutput, PlannerMemory]:
-    """One planner step. Never raises on bad inputs: the status says what went wrong."""
+    """One planner step. Never raises on bad inputs: the status says what went wrong.
+
+    The 2-vectors are plain float pairs and the per-obstacle work is a handful of array
+    operations (`ObstacleSet.query_arrays`, `fields.repulsive_force_sums`,
+    `fields.predictive_force_sums`): at tens of obstacles a step's cost is mostly fixed
+    per-call overhead, so the step avoids small temporary arrays and objects.
+    """
     memory = memory or PlannerMemory()
     own, goal, obstacles = inputs.own, inputs.goal, inputs.obstacles
     bad = _non_finite(inputs)
     if bad is not None:
         return _hold(Status.NO_SAFE_COMMAND, bad, own), memory
 
-    if len(obstacles):
-        goal_clearance = obstacles.distances(goal.x_m, goal.y_m)
-        blocked = np.flatnonzero(goal_clearance <= params.goal_clearance_m)
-        if blocked.size:
-            name = obstacles.names[int(blocked[0])]
+    n_obstacles = len(obstacles)
+    if n_obstacles:
+        blocked = obstacles.first_within(goal.x_m, goal.y_m, params.goal_clearance_m)
+        if blocked is not None:
+            name = obstacles.names[blocked]
             return _hold(
                 Status.NO_SAFE_COMMAND,
                 f"goal ({goal.x_m:.1f}, {goal.y_m:.1f}) is inside or within "
@@ -161,17 +170,15 @@ def plan(
                 own,
             ), memory
 
-    q = np.array([own.x_m, own.y_m])
-    g = np.array([goal.x_m, goal.y_m])
+    q = (own.x_m, own.y_m)
+    g = (goal.x_m, goal.y_m)
     goal_distance = math.hypot(g[0] - q[0], g[1] - q[1])
-    query = obstacles.query(own.x_m, own.y_m)
     nearest = ""
     min_clearance = math.inf
-    if len(obstacles):
-        i_near = int(np.argmin(np.where(query.inside, -1.0, query.clearance_m)))
-        nearest = obstacles.names[i_near]
-        min_clearance = 0.0 if query.inside[i_near] else float(query.clearance_m[i_near])
-        if query.inside.any():
+    if n_obstacles:
+        closest, clearance, inside, tangent_lo, tangent_hi = obstacles.query_arrays(*q)
+        if inside.any():
+            nearest = obstacles.names[int(inside.argmax())]  # the first obstacle containing q
             return _hold(
                 Status.INSIDE_OBSTACLE,
                 f"vehicle is inside obstacle {nearest!r}",
@@ -180,67 +187,82 @@ def plan(
                 min_clearance_m=0.0,
                 nearest_obstacle=nearest,
             ), memory
+        i_near = int(clearance.argmin())
+        nearest = obstacles.names[i_near]
+        min_clearance = float(clearance[i_near])
 
-    diag = {
-        "goal_distance_m": goal_distance,
-        "min_clearance_m": min_clearance,
-        "nearest_obstacle": nearest,
-    }
     if goal_distance <= goal.acceptance_radius_m:
-        return _hold(Status.REACHED, "goal reached", own, **diag), PlannerMemory()
+        return _hold(
+            Status.REACHED,
+            "goal reached",
+            own,
+            goal_distance_m=goal_distance,
+            min_clearance_m=min_clearance,
+            nearest_obstacle=nearest,
+        ), PlannerMemory()
 
     # Attractive + repulsive (eqs 1-4) -> ideal heading theta_v.
-    f_att = fields.attractive_force(q, g, params.k_att, params.d_goal_parabolic_m)
-    f_rep1, f_rep2 = fields.repulsive_forces(
-        q,
-        query.closest_xy_m,
-        query.clearance_m,
-        g,
-        params.k_rep,
-        params.d_rep_m,
-        params.rep_goal_exponent,
-    )
-    rep1 = f_rep1.sum(axis=0) if len(obstacles) else np.zeros(2)
-    rep2 = f_rep2.sum(axis=0) if len(obstacles) else np.zeros(2)
-    f_ideal = f_att + rep1 + rep2
-    heading_ideal = math.atan2(f_ideal[1], f_ideal[0])  # eq 4c, as atan2(Fy, Fx)
+    f_att = fields.attractive_force_xy(q, g, params.k_att, params.d_goal_parabolic_m)
+    rep1x = rep1y = rep2x = rep2y = 0.0
+    if n_obstacles:
+        rep1x, rep1y, rep2x, rep2y = fields.repulsive_force_sums(
+            q, closest, clearance, g, params.k_rep, params.d_rep_m, params.rep_goal_exponent
+        )
+    ideal_x = f_att[0] + rep1x + rep2x
+    ideal_y = f_att[1] + rep1y + rep2y
+    heading_ideal = math.atan2(ideal_y, ideal_x)  # eq 4c, as atan2(Fy, Fx)
 
     # Predictive (eqs 8-10), on the ideal heading.
-    prd1 = prd2 = np.zeros(2)
-    if params.predictive and len(obstacles):
-        tb, dev = fields.bisector_deviation(
-            query.tangent_lo_rad, query.tangent_hi_rad, heading_ideal
+    prd1x = prd1y = prd2x = prd2y = 0.0
+    if params.predictive and n_obstacles:
+        prd1x, prd1y, prd2x, prd2y = fields.predictive_force_sums(
+            q,
+            closest,
+            clearance,
+            tangent_lo,
+            tangent_hi,
+            heading_ideal,
+            params.k_prd,
+            params.d_prd_m,
         )
-        f_prd1, f_prd2 = fields.predictive_forces(
-            q, query.closest_xy_m, query.clearance_m, tb, dev, params.k_prd, params.d_prd_m
-        )
-        prd1, prd2 = f_prd1.sum(axis=0), f_prd2.sum(axis=0)
-    f_total = f_ideal + prd1 + prd2
-    forces = ForceTerms(_vec(f_att), _vec(rep1), _vec(rep2), _vec(prd1), _vec(prd2))
-    diag["forces"] = forces
-    diag["heading_ideal_rad"] = heading_ideal
+    total_x = ideal_x + prd1x + prd2x
+    total_y = ideal_y + prd1y + prd2y
+    forces = ForceTerms(f_att, (rep1x, rep1y), (rep2x, rep2y), (prd1x, prd1y), (prd2x, prd2y))
 
-    if math.hypot(f_total[0], f_total[1]) < params.force_epsilon:
-        return _hold(Status.STALLED, "net force vanished: local minimum", own, **diag), memory
+    if math.hypot(total_x, total_y) < params.force_epsilon:
+        return _hold(
+            Status.STALLED,
+            "net force vanished: local minimum",
+            own,
+            goal_distance_m=goal_distance,
+            min_clearance_m=min_clearance,
+            nearest_obstacle=nearest,
+            forces=forces,
+            heading_ideal_rad=heading_ideal,
+        ), memory
 
     # Progress watchdog: no approach by stall_progress_m within the window -> stalled.
-    if memory.goal_xy_m != (goal.x_m, goal.y_m):
-        memory = PlannerMemory(goal_xy_m=(goal.x_m, goal.y_m))
-    if goal_distance < memory.best_goal_distance_m - params.stall_progress_m:
-        memory = PlannerMemory(memory.goal_xy_m, goal_distance, 0)
+    if memory.goal_xy_m == g:
+        best, idle = memory.best_goal_distance_m, memory.steps_without_progress
+    else:  # a new goal starts the watchdog afresh
+        best, idle = math.inf, 0
+    if goal_distance < best - params.stall_progress_m:
+        memory = PlannerMemory(g, goal_distance, 0)
     else:
-        memory = PlannerMemory(
-            memory.goal_xy_m, memory.best_goal_distance_m, memory.steps_without_progress + 1
-        )
+        memory = PlannerMemory(g, best, idle + 1)
     if memory.steps_without_progress >= params.stall_window_steps:
         return _hold(
             Status.STALLED,
             f"no progress toward the goal for {params.stall_window_s:.0f} s: local minimum",
             own,
-            **diag,
+            goal_distance_m=goal_distance,
+            min_clearance_m=min_clearance,
+            nearest_obstacle=nearest,
+            forces=forces,
+            heading_ideal_rad=heading_ideal,
         ), memory
 
-    heading_desired = math.atan2(f_total[1], f_total[0])
+    heading_desired = math.atan2(total_y, total_x)
     turn_ideal = ideal_turn(heading_desired, own.heading_enu_rad)
     turn = (
         angle_limit(turn_ideal, params.max_turn_per_step_rad) if params.angle_limit else turn_ideal
@@ -265,9 +287,13 @@ def plan(
         "",
         heading,
         speed,
+        heading_ideal_rad=heading_ideal,
         heading_desired_rad=heading_desired,
         turn_ideal_rad=turn_ideal,
         turn_rad=turn,
         band=band,
-        **diag,  # type: ignore[arg-type]
+        goal_distance_m=goal_distance,
+        min_clearance_m=min_clearance,
+        nearest_obstacle=nearest,
+        forces=forces,
     ), memory

@@ -163,3 +163,54 @@ def test_predictive_potential_decays_with_distance_and_deviation() -> None:
     assert u[0] == pytest.approx(10.0)
     assert u[1] == pytest.approx(10.0 / math.e)
     assert u[2] == pytest.approx(10.0 / math.e**2)
+
+
+def test_planner_force_terms_equal_the_reference_field_functions() -> None:
+    """The planner's summed per-step path gives what the per-obstacle field functions give."""
+    from papf_companion.planning import Goal, OwnShip, PlannerInputs, PlannerParams, plan
+
+    rng = np.random.default_rng(7)
+    polys = [
+        circle_polygon(float(x), float(y), float(r), vertices=16)
+        for x, y, r in zip(
+            rng.uniform(-150, 150, 40),
+            rng.uniform(-150, 150, 40),
+            rng.uniform(3, 12, 40),
+            strict=True,
+        )
+    ]
+    obstacles = ObstacleSet.from_geometries([shapely.unary_union(polys)])
+    params = PlannerParams()
+    checked = 0
+    for qx, qy in rng.uniform(-160, 160, size=(300, 2)):
+        goal = np.array([400.0, 50.0])
+        out, _ = plan(PlannerInputs(OwnShip(qx, qy, 0.3, 2.0), Goal(*goal), obstacles), params)
+        if out.status.value != "ok":
+            continue
+        q = np.array([qx, qy])
+        query = obstacles.query(qx, qy)
+        att = f.attractive_force(q, goal, params.k_att, params.d_goal_parabolic_m)
+        r1, r2 = f.repulsive_forces(
+            q,
+            query.closest_xy_m,
+            query.clearance_m,
+            goal,
+            params.k_rep,
+            params.d_rep_m,
+            params.rep_goal_exponent,
+        )
+        ideal = att + r1.sum(axis=0) + r2.sum(axis=0)
+        tb, dev = f.bisector_deviation(
+            query.tangent_lo_rad, query.tangent_hi_rad, math.atan2(ideal[1], ideal[0])
+        )
+        p1, p2 = f.predictive_forces(
+            q, query.closest_xy_m, query.clearance_m, tb, dev, params.k_prd, params.d_prd_m
+        )
+        terms = out.forces
+        np.testing.assert_allclose(terms.attractive, att, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(terms.repulsive_1, r1.sum(axis=0), rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(terms.repulsive_2, r2.sum(axis=0), rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(terms.predictive_1, p1.sum(axis=0), rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(terms.predictive_2, p2.sum(axis=0), rtol=1e-9, atol=1e-9)
+        checked += 1
+    assert checked > 200

@@ -79,6 +79,7 @@ def test_variants_are_switches_of_one_planner() -> None:
         ("k_att", math.nan, "k_att must be finite"),
         ("k_rep", -1.0, "k_rep must be >= 0"),
         ("min_speed_mps", 5.0, "min_speed_mps <="),
+        ("rep_goal_exponent", 50.0, "rep_goal_exponent must be <= 4"),
     ],
 )
 def test_bad_parameters_name_the_field(field: str, value: float, match: str) -> None:
