@@ -15,8 +15,10 @@ from papf_companion.config.errors import ConfigError
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from papf_companion.config.scenario import load_planner_scenario
-    from papf_companion.kinematic import run_kinematic
+    from papf_companion.kinematic import aggregate_metrics, run_kinematic
     from papf_companion.plots import plot_runs
 
     scenario = load_planner_scenario(args.scenario)
@@ -37,15 +39,15 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                 "path": {
                     "x_m": r.xy_m[:, 0].round(3).tolist(),
                     "y_m": r.xy_m[:, 1].round(3).tolist(),
-                    "heading_enu_deg": (r.heading_enu_rad * 57.29577951308232).round(3).tolist(),
+                    "heading_enu_deg": np.degrees(r.heading_enu_rad).round(3).tolist(),
                     "speed_mps": r.speed_mps.round(3).tolist(),
                 },
             }
             for g, r in zip(scenario.goals, runs, strict=True)
         ],
     }
-    if len(runs) == 1:  # the common case: metrics and path at the top level too
-        doc.update(doc["runs"][0]["metrics"])  # type: ignore[index]
+    doc.update(aggregate_metrics([r.metrics for r in runs]))
+    if len(runs) == 1:  # the common case: the path at the top level too
         doc["path"] = doc["runs"][0]["path"]  # type: ignore[index]
     (out / "run.json").write_text(json.dumps(doc, indent=1) + "\n")
     label = doc["variant"]
@@ -75,16 +77,16 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     results = reproduce(out)
-    if args.sensitivity:
-        rows = sensitivity()
-        (out / "sensitivity.json").write_text(json.dumps(rows, indent=2) + "\n")
-        (out / "sensitivity.md").write_text(sensitivity_markdown(rows))
-        print(sensitivity_markdown(rows), end="")
     print((out / "table1.md").read_text(), end="")
     for v, m in results["crescent"].items():
         print(f"crescent {v}: {m['status']} after {m['steps']} steps")
     for v, r in results["reachability"].items():
         print(f"reachability {v}: {r['reached']} of {r['total']} goals reached")
+    if args.sensitivity:
+        rows = sensitivity()
+        (out / "sensitivity.json").write_text(json.dumps(rows, indent=2) + "\n")
+        (out / "sensitivity.md").write_text(sensitivity_markdown(rows))
+        print(sensitivity_markdown(rows), end="")
     print(f"wrote {out}/results.json, table1.md and figures")
     return 0
 
@@ -100,7 +102,8 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser("reproduce", help="the paper's three experiments")
     r.add_argument("--out", default="out/reproduce", help="output directory")
     r.add_argument(
-        "--sensitivity", action="store_true",
+        "--sensitivity",
+        action="store_true",
         help="also sweep the predictive range d_prd and write sensitivity.json/.md",
     )
     r.set_defaults(func=_cmd_reproduce)
@@ -116,6 +119,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # output piped into a pager or `head` that closed early
+        sys.stderr.close()
+        return 0
 
 
 if __name__ == "__main__":

@@ -27,6 +27,8 @@ from papf_companion.planning import (
 from papf_companion.planning.angles import wrap_pi
 
 REVERSAL_MIN_TURN_RAD = 1e-6  # turns smaller than this do not count as a direction
+SETTLE_S = 10.0  # the first seconds of a run, when the vehicle first swings onto its course
+STEP_CAP = "step_cap"  # run status when the step cap ends a run (not a planner status)
 
 
 @dataclass(frozen=True)
@@ -38,6 +40,7 @@ class RunMetrics:
     time_s: float
     path_length_m: float
     max_turn_deg_per_step: float
+    max_turn_deg_per_step_after_10s: float
     total_heading_change_deg: float
     heading_reversals: int
     min_clearance_m: float
@@ -71,13 +74,13 @@ def run_kinematic(
     memory = PlannerMemory()
     xs, ys, hs, vs = [own.x_m], [own.y_m], [own.heading_enu_rad], [own.speed_mps]
     outputs: list[PlannerOutput] = []
-    status, reason = Status.OK, ""
+    status, reason = Status.OK.value, ""
     steps = 0
     while steps < max_steps:
         out, memory = plan(PlannerInputs(own, goal, obstacles), params, memory)
         if keep_outputs:
             outputs.append(out)
-        status, reason = out.status, out.reason
+        status, reason = out.status.value, out.reason
         if out.status is not Status.OK:
             break
         dist = out.speed_mps * params.dt_s
@@ -94,7 +97,7 @@ def run_kinematic(
         vs.append(own.speed_mps)
     else:
         reason = f"step cap of {max_steps} reached"
-        status = Status.STALLED
+        status = STEP_CAP
     xy = np.column_stack((xs, ys))
     headings = np.asarray(hs)
     metrics = _metrics(xy, headings, np.asarray(vs), obstacles, params, steps, status, reason)
@@ -108,13 +111,15 @@ def _metrics(
     obstacles: ObstacleSet,
     params: PlannerParams,
     steps: int,
-    status: Status,
+    status: str,
     reason: str,
 ) -> RunMetrics:
     seg = np.diff(xy, axis=0)
     length = float(np.hypot(seg[:, 0], seg[:, 1]).sum())
     turns = np.array([wrap_pi(b - a) for a, b in itertools.pairwise(headings)])
     max_turn = float(np.degrees(np.abs(turns).max())) if turns.size else 0.0
+    settled = turns[round(SETTLE_S / params.dt_s) :]
+    max_turn_settled = float(np.degrees(np.abs(settled).max())) if settled.size else 0.0
     total_turn = float(np.degrees(np.abs(turns).sum())) if turns.size else 0.0
     signs = np.sign(turns[np.abs(turns) > REVERSAL_MIN_TURN_RAD])
     reversals = int(np.count_nonzero(signs[1:] != signs[:-1])) if signs.size > 1 else 0
@@ -124,15 +129,39 @@ def _metrics(
     else:
         clearance = math.inf
     return RunMetrics(
-        reached=status is Status.REACHED,
-        status=status.value,
+        reached=status == Status.REACHED.value,
+        status=status,
         reason=reason,
         steps=steps,
         time_s=steps * params.dt_s,
         path_length_m=length,
         max_turn_deg_per_step=max_turn,
+        max_turn_deg_per_step_after_10s=max_turn_settled,
         total_heading_change_deg=total_turn,
         heading_reversals=reversals,
         min_clearance_m=clearance,
         mean_speed_mps=length / (steps * params.dt_s) if steps else 0.0,
     )
+
+
+def aggregate_metrics(metrics: list[RunMetrics]) -> dict[str, object]:
+    """One set of metrics for several runs (one per goal): totals, extremes, all-reached."""
+    if len(metrics) == 1:
+        return metrics[0].as_dict()
+    failed = [m for m in metrics if not m.reached]
+    total_time = sum(m.time_s for m in metrics)
+    total_length = sum(m.path_length_m for m in metrics)
+    return {
+        "reached": not failed,
+        "status": "reached" if not failed else failed[0].status,
+        "reason": f"{len(metrics) - len(failed)} of {len(metrics)} goals reached",
+        "steps": sum(m.steps for m in metrics),
+        "time_s": total_time,
+        "path_length_m": total_length,
+        "max_turn_deg_per_step": max(m.max_turn_deg_per_step for m in metrics),
+        "max_turn_deg_per_step_after_10s": max(m.max_turn_deg_per_step_after_10s for m in metrics),
+        "total_heading_change_deg": sum(m.total_heading_change_deg for m in metrics),
+        "heading_reversals": sum(m.heading_reversals for m in metrics),
+        "min_clearance_m": min(m.min_clearance_m for m in metrics),
+        "mean_speed_mps": total_length / total_time if total_time else 0.0,
+    }

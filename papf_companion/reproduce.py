@@ -86,16 +86,18 @@ def table1_markdown(results: dict[str, Any]) -> str:
     base_steps = ours["tapf"]["steps"]
     lines = [
         "| Method | paper: max turn per step (deg) | paper: steps | paper: steps vs TAPF "
-        "| ours: max turn per step (deg) | ours: steps | ours: steps vs TAPF | ours: reached |",
-        "|---|---|---|---|---|---|---|---|",
+        "| ours: max turn per step (deg) | ours: after the first 10 s | ours: steps "
+        "| ours: steps vs TAPF | ours: reached |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for key, row in ROW_NAMES.items():
         paper = PAPER_TABLE1[key]
         m = ours[key]
         lines.append(
-            f"| {row} | {paper['max_turn_deg_per_step']:.1e} | {paper['steps']} | "
+            f"| {row} | {paper['max_turn_deg_per_step']:.4g} | {paper['steps']} | "
             f"{paper['steps'] / PAPER_TABLE1['tapf']['steps']:.2f} | "
-            f"{m['max_turn_deg_per_step']:.2f} | {m['steps']} | {m['steps'] / base_steps:.2f} | "
+            f"{m['max_turn_deg_per_step']:.2f} | {m['max_turn_deg_per_step_after_10s']:.2f} | "
+            f"{m['steps']} | {m['steps'] / base_steps:.2f} | "
             f"{'yes' if m['reached'] else 'no (' + m['status'] + ')'} |"
         )
     return "\n".join(lines) + "\n"
@@ -159,17 +161,22 @@ def sensitivity(experiments: Experiments | None = None) -> list[dict[str, Any]]:
 
         t1 = papf(experiments.table1).metrics
         cr = papf(experiments.crescent).metrics
-        reach = [papf(experiments.reachability, i).metrics.reached
-                 for i in range(len(experiments.reachability.goals))]
-        rows.append({
-            "d_prd_m": d_prd,
-            "table1_steps": t1.steps,
-            "table1_reached": t1.reached,
-            "table1_min_clearance_m": round(t1.min_clearance_m, 2),
-            "crescent_reached": cr.reached,
-            "crescent_status": cr.status,
-            "reachability_reached": sum(reach),
-        })
+        reach = [
+            papf(experiments.reachability, i).metrics.reached
+            for i in range(len(experiments.reachability.goals))
+        ]
+        rows.append(
+            {
+                "d_prd_m": d_prd,
+                "table1_steps": t1.steps,
+                "table1_reached": t1.reached,
+                "table1_min_clearance_m": round(t1.min_clearance_m, 2),
+                "crescent_reached": cr.reached,
+                "crescent_status": cr.status,
+                "reachability_reached": sum(reach),
+                "reachability_total": len(reach),
+            }
+        )
     return rows
 
 
@@ -182,6 +189,6 @@ def sensitivity_markdown(rows: list[dict[str, Any]]) -> str:
         crescent = "reached" if r["crescent_reached"] else r["crescent_status"]
         lines.append(
             f"| {r['d_prd_m']:g} | {r['table1_steps']} | {r['table1_min_clearance_m']} | "
-            f"{crescent} | {r['reachability_reached']} of 11 |"
+            f"{crescent} | {r['reachability_reached']} of {r['reachability_total']} |"
         )
     return "\n".join(lines) + "\n"

@@ -1,6 +1,6 @@
 # The concave-obstacle experiment: a crescent island whose bay opens toward the start, on the
 # straight line to the goal. Outer disc radius 60 m at (200, 0) minus a 55 m disc shifted 30 m
-# toward the start: a bay 85 m deep and about 110 m across, horns pointing west.
+# toward the start: horn tips at (175.4, +/-54.7), a bay 109 m across and 50 m deep.
 name: crescent
 description: Crescent island opening toward the start; TAPF falls into the bay.
 variant: papf

@@ -7,7 +7,7 @@ See docs/reproduction.md for the key list.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -18,21 +18,36 @@ from papf_companion.config.errors import ConfigError
 from papf_companion.config.yamlio import Section, load_yaml
 from papf_companion.planning import Goal, ObstacleSet, OwnShip, PlannerParams, Variant
 from papf_companion.planning.obstacles import circle_polygon
+from papf_companion.planning.params import MAX_REP_GOAL_EXPONENT
 
 LIMIT_M = 1e6  # coordinates beyond 1000 km of the origin are a units mistake
 
-# YAML key -> (PlannerParams field, factor to SI); degrees keys are converted to radians.
-_PARAM_KEYS: dict[str, tuple[str, float]] = {
-    f.name: (f.name, 1.0)
-    for f in fields(PlannerParams)
-    if not f.name.endswith("_rad") and not f.name.endswith("_radps") and f.name != "dt_s"
+DEG = math.pi / 180.0
+
+# The `planner:` section, key by key: YAML key -> (PlannerParams field, factor to SI, allowed
+# range, lower bound exclusive). Degrees in the file, radians inside.
+PLANNER_KEYS: dict[str, tuple[str, float, float, float, bool]] = {
+    "k_att": ("k_att", 1.0, 0.0, 1e6, True),
+    "d_goal_parabolic_m": ("d_goal_parabolic_m", 1.0, 0.0, 1e5, True),
+    "k_rep": ("k_rep", 1.0, 0.0, 1e9, False),
+    "d_rep_m": ("d_rep_m", 1.0, 0.0, 1e4, True),
+    "rep_goal_exponent": ("rep_goal_exponent", 1.0, 0.0, MAX_REP_GOAL_EXPONENT, False),
+    "k_prd": ("k_prd", 1.0, 0.0, 1e9, False),
+    "d_prd_m": ("d_prd_m", 1.0, 0.0, 1e5, True),
+    "turn_rate_max_degps": ("turn_rate_max_radps", DEG, 0.0, 360.0, True),
+    "va_theta1_deg": ("va_theta1_rad", DEG, 0.0, 180.0, False),
+    "va_theta2_deg": ("va_theta2_rad", DEG, 0.0, 180.0, False),
+    "cruise_speed_mps": ("cruise_speed_mps", 1.0, 0.0, 100.0, True),
+    "max_speed_mps": ("max_speed_mps", 1.0, 0.0, 100.0, True),
+    "min_speed_mps": ("min_speed_mps", 1.0, 0.0, 100.0, True),
+    "accel_mps2": ("accel_mps2", 1.0, 0.0, 50.0, True),
+    "decel_mps2": ("decel_mps2", 1.0, 0.0, 50.0, True),
+    "goal_clearance_m": ("goal_clearance_m", 1.0, 0.0, 1e4, False),
+    "stall_window_s": ("stall_window_s", 1.0, 0.0, 1e6, True),
+    "stall_progress_m": ("stall_progress_m", 1.0, 0.0, 1e4, True),
+    "force_epsilon": ("force_epsilon", 1.0, 0.0, 1.0, True),
 }
-_PARAM_KEYS |= {
-    "turn_rate_max_degps": ("turn_rate_max_radps", math.pi / 180.0),
-    "va_theta1_deg": ("va_theta1_rad", math.pi / 180.0),
-    "va_theta2_deg": ("va_theta2_rad", math.pi / 180.0),
-}
-_BOOL_KEYS = {"angle_limit", "velocity_adjustment", "predictive"}
+SWITCH_KEYS = ("angle_limit", "velocity_adjustment", "predictive")
 
 
 @dataclass(frozen=True)
@@ -112,7 +127,7 @@ def _obstacle(path: str, item: Any, file: str, lines: dict[str, int]) -> tuple[s
                 x + offset * math.cos(opening), y + offset * math.sin(opening), r_in
             )
             shape = circle_polygon(x, y, r_out).difference(inner)
-            if not isinstance(shape, Polygon) or shape.is_empty:
+            if not isinstance(shape, Polygon) or shape.is_empty or shape.interiors:
                 shp.fail(
                     "",
                     "these radii and offset do not leave one crescent",
@@ -138,21 +153,42 @@ def _goal(path: str, item: Any, file: str, lines: dict[str, int]) -> Goal:
 
 def _params(sec: Section | None, dt_s: float, variant: Variant | None) -> PlannerParams:
     values: dict[str, Any] = {"dt_s": dt_s}
-    if sec is not None:
-        for key in list(sec.data):
-            if key in _BOOL_KEYS:
-                values[key] = sec.boolean(key)
-            elif key in _PARAM_KEYS:
-                target, factor = _PARAM_KEYS[key]
-                values[target] = sec.number(key, min_value=0.0) * factor
-        sec.done()
-    try:
+    if sec is None:
         params = PlannerParams(**values)
-    except ValueError as exc:
-        path = sec.path if sec is not None else "planner"
-        raise ConfigError(
-            sec.file if sec else "", path, str(exc), "see docs/reproduction.md"
-        ) from exc
+        return params.with_variant(variant) if variant is not None else params
+    switches = [k for k in SWITCH_KEYS if sec.has(k)]
+    if variant is not None and switches:
+        sec.fail(
+            switches[0],
+            f"contradicts `variant: {variant.value}`",
+            "give either the variant or the three switches, not both",
+        )
+    for key in switches:
+        values[key] = sec.boolean(key)
+    defaults = PlannerParams()
+    for key, (target, factor, low, high, exclusive) in PLANNER_KEYS.items():
+        default = getattr(defaults, target) / factor
+        values[target] = (
+            sec.number(key, default, min_value=low, max_value=high, min_exclusive=exclusive)
+            * factor
+        )
+    sec.done(known=SWITCH_KEYS)
+    theta1, theta2 = values["va_theta1_rad"], values["va_theta2_rad"]
+    if theta1 > theta2:
+        sec.fail(
+            "va_theta1_deg",
+            f"{theta1 / DEG:g} is above va_theta2_deg {theta2 / DEG:g}",
+            "the accelerate band must lie inside the cornering band",
+        )
+    v_min, v_c, v_max = values["min_speed_mps"], values["cruise_speed_mps"], values["max_speed_mps"]
+    if not v_min <= v_c <= v_max:
+        sec.fail(
+            "cruise_speed_mps",
+            f"needs min_speed_mps <= cruise_speed_mps <= max_speed_mps, "
+            f"got {v_min:g}, {v_c:g}, {v_max:g}",
+            "reorder the three speeds",
+        )
+    params = PlannerParams(**values)
     return params.with_variant(variant) if variant is not None else params
 
 
@@ -189,13 +225,9 @@ def load_planner_scenario(path: str | Path) -> PlannerScenario:
         dt_s,
         Variant(variant_text) if variant_text else None,
     )
-    top.done()
+    top.done(known=("goal", "goals"))
     names = [n for n, _ in obstacle_items]
     if len(set(names)) != len(names):
         top.fail("obstacles", "obstacle names must be unique", "rename the duplicates")
     obstacles = ObstacleSet([p for _, p in obstacle_items], names)
     return PlannerScenario(name, description, start, goals, obstacles, params, max_steps, file)
-
-
-def with_variant(scenario: PlannerScenario, variant: Variant | str) -> PlannerScenario:
-    return replace(scenario, params=scenario.params.with_variant(variant))

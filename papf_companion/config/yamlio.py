@@ -8,6 +8,7 @@ with typed getters that check ranges and report unknown keys.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, NoReturn
@@ -17,7 +18,25 @@ import yaml
 from papf_companion.config.errors import ConfigError
 
 
-def _walk(node: yaml.Node, path: str, lines: dict[str, int]) -> Any:
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads YAML 1.2 floats such as `1e-9` (YAML 1.1 wants `1.0e-9`)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
+
+
+def _walk(node: yaml.Node, path: str, lines: dict[str, int], loader: _Loader) -> Any:
     lines[path] = node.start_mark.line + 1
     if isinstance(node, yaml.MappingNode):
         out: dict[str, Any] = {}
@@ -29,11 +48,11 @@ def _walk(node: yaml.Node, path: str, lines: dict[str, int]) -> Any:
                     "", child, "duplicate key", "keep one", key_node.start_mark.line + 1
                 )
             lines[child] = key_node.start_mark.line + 1
-            out[key] = _walk(value_node, child, lines)
+            out[key] = _walk(value_node, child, lines, loader)
         return out
     if isinstance(node, yaml.SequenceNode):
-        return [_walk(item, f"{path}[{i}]", lines) for i, item in enumerate(node.value)]
-    return yaml.safe_load(yaml.serialize(node))
+        return [_walk(item, f"{path}[{i}]", lines, loader) for i, item in enumerate(node.value)]
+    return loader.construct_object(node, deep=True)
 
 
 def load_yaml(path: str | Path) -> tuple[Any, dict[str, int]]:
@@ -41,12 +60,19 @@ def load_yaml(path: str | Path) -> tuple[Any, dict[str, int]]:
     file = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(
-            file, "", f"cannot read the file: {exc.strerror}", "check the path"
-        ) from exc
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise ConfigError(file, "", f"cannot read the file: {reason}", "check the path") from exc
+    loader = _Loader(text)
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = loader.get_single_node()
+        if node is None:
+            raise ConfigError(file, "", "the file is empty", "see config/ for examples")
+        lines: dict[str, int] = {}
+        try:
+            data = _walk(node, "", lines, loader)
+        except ConfigError as exc:
+            raise ConfigError(file, exc.key, exc.problem, exc.fix, exc.line) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark is not None else None
@@ -54,13 +80,8 @@ def load_yaml(path: str | Path) -> tuple[Any, dict[str, int]]:
         raise ConfigError(
             file, "", f"YAML syntax error: {problem}", "fix the syntax", line
         ) from exc
-    if node is None:
-        raise ConfigError(file, "", "the file is empty", "see config/ for examples")
-    lines: dict[str, int] = {}
-    try:
-        data = _walk(node, "", lines)
-    except ConfigError as exc:
-        raise ConfigError(file, exc.key, exc.problem, exc.fix, exc.line) from None
+    finally:
+        loader.dispose()
     return data, lines
 
 
@@ -185,11 +206,12 @@ class Section:
         base = self.key_path(key)
         return [(f"{base}[{i}]", item) for i, item in enumerate(value)]
 
-    def done(self) -> None:
-        """Reject keys nobody read: a typo must not be silently ignored."""
-        unknown = sorted(set(self.data) - self._read)
+    def done(self, known: Iterable[str] = ()) -> None:
+        """Reject keys nobody read (nor listed in `known`): a typo must not pass silently."""
+        allowed = self._read | set(known)
+        unknown = sorted(set(self.data) - allowed)
         if unknown:
-            known = ", ".join(sorted(self._read))
+            known = ", ".join(sorted(allowed))
             self.fail(unknown[0], "unknown key", f"known keys here: {known}")
 
 

@@ -20,13 +20,3 @@ def wrap_pi(angle_rad: float) -> float:
 def wrap_pi_array(angle_rad: np.ndarray) -> np.ndarray:
     """Vectorised `wrap_pi`: result in (-pi, pi]."""
     return math.pi - np.mod(math.pi - angle_rad, TWO_PI)
-
-
-def enu_to_compass_rad(heading_enu_rad: float) -> float:
-    """ENU yaw (CCW from east) -> compass heading (clockwise from north) in [0, 2pi)."""
-    return (math.pi / 2.0 - heading_enu_rad) % TWO_PI
-
-
-def compass_to_enu_rad(heading_compass_rad: float) -> float:
-    """Compass heading (clockwise from north) -> ENU yaw in (-pi, pi]."""
-    return wrap_pi(math.pi / 2.0 - heading_compass_rad)

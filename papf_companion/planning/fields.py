@@ -23,6 +23,8 @@ import math
 
 import numpy as np
 
+MIN_DISTANCE_M = 1e-9  # distances are clamped here so 1/rho stays finite on an outline
+
 
 def attractive_potential(q: np.ndarray, goal: np.ndarray, k_att: float, d_g_m: float) -> float:
     """Eq 1a: 1/2 K d^2 within d_g, d_g K d - 1/2 K d_g^2 beyond (continuous, C1 at d_g)."""
@@ -63,7 +65,7 @@ def repulsive_potential(
     """Eq 2a per obstacle: 1/2 K (1/rho - 1/d_o)^2 d^n within d_o of the outline, else 0."""
     rho = np.asarray(rho_m, dtype=float)
     active = rho <= d_o_m
-    term = np.where(active, 1.0 / np.maximum(rho, 1e-12) - 1.0 / d_o_m, 0.0)
+    term = np.where(active, 1.0 / np.maximum(rho, MIN_DISTANCE_M) - 1.0 / d_o_m, 0.0)
     return 0.5 * k_rep * term * term * d_goal_m**n
 
 
@@ -81,7 +83,7 @@ def repulsive_forces(
     F_rep1 pushes from the closest outline point to the vehicle; F_rep2 pulls toward the goal
     and vanishes at the goal, so a goal near an obstacle stays reachable.
     """
-    rho = np.maximum(rho_m, 1e-9)
+    rho = np.maximum(rho_m, MIN_DISTANCE_M)
     active = rho_m <= d_o_m
     inv = np.where(active, 1.0 / rho - 1.0 / d_o_m, 0.0)
     to_goal = goal - q
@@ -133,7 +135,7 @@ def predictive_forces(
     deviation: theta_tb - pi/2 when the deviation is >= 0, theta_tb + pi/2 otherwise.
     """
     u = predictive_potential(rho_m, deviation_rad, k_prd, d_prd_m)
-    rho = np.maximum(rho_m, 1e-9)
+    rho = np.maximum(rho_m, MIN_DISTANCE_M)
     away = (q - closest) / rho[:, None]
     f1 = (u / d_prd_m)[:, None] * away
     side = np.where(deviation_rad >= 0.0, -0.5 * np.pi, 0.5 * np.pi)

@@ -61,6 +61,9 @@ class ObstacleSet:
                     f"obstacle {name!r} is not a valid polygon ({reason}); "
                     "list the vertices in order around the outline without self-crossing"
                 )
+        # Holes are filled: a lagoon is part of its island (a boat in it is inside the island),
+        # so the outline is the exterior ring alone and the tangents and clearances agree.
+        polys = [Polygon(p.exterior) if p.interiors else p for p in polys]
         self.names: tuple[str, ...] = tuple(names)
         self.polygons: tuple[Polygon, ...] = tuple(polys)
         self._geoms = np.array(polys, dtype=object)
@@ -107,16 +110,6 @@ class ObstacleSet:
 
     def __len__(self) -> int:
         return len(self.polygons)
-
-    def union(self, other: ObstacleSet) -> ObstacleSet:
-        """Both sets in one (used to add moving-obstacle footprints to static ones)."""
-        return ObstacleSet(self.polygons + other.polygons, self.names + other.names)
-
-    def contains(self, x_m: float, y_m: float) -> np.ndarray:
-        """(N,) bool: the point is inside or on the boundary of each obstacle."""
-        if not len(self):
-            return np.zeros(0, dtype=bool)
-        return shapely.intersects_xy(self._geoms, x_m, y_m)
 
     def distances(self, x_m: float, y_m: float) -> np.ndarray:
         """(N,) distance from the point to each obstacle (0 inside)."""

@@ -49,6 +49,8 @@ class OwnShip:
 
 @dataclass(frozen=True)
 class Goal:
+    """A goal in local ENU metres, reached within its acceptance radius."""
+
     x_m: float
     y_m: float
     acceptance_radius_m: float = 5.0
@@ -98,8 +100,8 @@ class PlannerOutput:
     reason: str
     heading_enu_rad: float  # the command: heading after the angle limit
     speed_mps: float  # the command: 0 unless status is OK
-    heading_ideal_rad: float = math.nan  # theta_v: attractive + repulsive
-    heading_desired_rad: float = math.nan  # with the predictive force
+    heading_ideal_enu_rad: float = math.nan  # theta_v: attractive + repulsive
+    heading_desired_enu_rad: float = math.nan  # with the predictive force
     turn_ideal_rad: float = 0.0  # eq 6
     turn_rad: float = 0.0  # eq 7, after the angle limit
     band: SpeedBand = SpeedBand.CONSTANT
@@ -114,31 +116,40 @@ def _hold(status: Status, reason: str, own: OwnShip, **extra: object) -> Planner
     return PlannerOutput(status, reason, heading, 0.0, **extra)  # type: ignore[arg-type]
 
 
-def _non_finite(inputs: PlannerInputs) -> str | None:
+# Local-frame coordinates beyond this are a frame or units mistake (the local frame is a
+# tangent plane: 1000 km is already far beyond its use); bounding them keeps d^n finite.
+MAX_COORDINATE_M = 1e6
+MAX_SPEED_MPS = 100.0
+
+
+def _bad_input(inputs: PlannerInputs) -> str | None:
+    """Why the inputs cannot be planned on, or None. Names the field and the allowed range."""
     own, goal = inputs.own, inputs.goal
+    lim = MAX_COORDINATE_M
     if (
-        math.isfinite(own.x_m)
-        and math.isfinite(own.y_m)
+        -lim <= own.x_m <= lim
+        and -lim <= own.y_m <= lim
+        and -lim <= goal.x_m <= lim
+        and -lim <= goal.y_m <= lim
         and math.isfinite(own.heading_enu_rad)
-        and math.isfinite(own.speed_mps)
-        and math.isfinite(goal.x_m)
-        and math.isfinite(goal.y_m)
-        and math.isfinite(goal.acceptance_radius_m)
-        and goal.acceptance_radius_m > 0.0
+        and 0.0 <= own.speed_mps <= MAX_SPEED_MPS
+        and 0.0 < goal.acceptance_radius_m <= lim
     ):
-        return None  # the common case, checked without building the message table below
-    values = {
-        "own.x_m": own.x_m,
-        "own.y_m": own.y_m,
-        "own.heading_enu_rad": own.heading_enu_rad,
-        "own.speed_mps": own.speed_mps,
-        "goal.x_m": goal.x_m,
-        "goal.y_m": goal.y_m,
-        "goal.acceptance_radius_m": goal.acceptance_radius_m,
-    }
-    for name, value in values.items():
+        return None  # the common case, checked without building the table below
+    checks = (
+        ("own.x_m", own.x_m, -lim, lim),
+        ("own.y_m", own.y_m, -lim, lim),
+        ("own.heading_enu_rad", own.heading_enu_rad, -math.inf, math.inf),
+        ("own.speed_mps", own.speed_mps, 0.0, MAX_SPEED_MPS),
+        ("goal.x_m", goal.x_m, -lim, lim),
+        ("goal.y_m", goal.y_m, -lim, lim),
+        ("goal.acceptance_radius_m", goal.acceptance_radius_m, 0.0, lim),
+    )
+    for name, value, low, high in checks:
         if not math.isfinite(value):
             return f"non-finite input {name}={value!r}"
+        if not low <= value <= high:
+            return f"input {name}={value!r} is outside [{low:g}, {high:g}]"
     return f"goal.acceptance_radius_m must be > 0, got {goal.acceptance_radius_m}"
 
 
@@ -154,7 +165,7 @@ def plan(
     """
     memory = memory or PlannerMemory()
     own, goal, obstacles = inputs.own, inputs.goal, inputs.obstacles
-    bad = _non_finite(inputs)
+    bad = _bad_input(inputs)
     if bad is not None:
         return _hold(Status.NO_SAFE_COMMAND, bad, own), memory
 
@@ -229,7 +240,17 @@ def plan(
     total_y = ideal_y + prd1y + prd2y
     forces = ForceTerms(f_att, (rep1x, rep1y), (rep2x, rep2y), (prd1x, prd1y), (prd2x, prd2y))
 
-    if math.hypot(total_x, total_y) < params.force_epsilon:
+    force_norm = math.hypot(total_x, total_y)
+    if not math.isfinite(force_norm):  # parameters so extreme that a force overflowed
+        return _hold(
+            Status.NO_SAFE_COMMAND,
+            "force overflowed: check the planner parameters",
+            own,
+            goal_distance_m=goal_distance,
+            min_clearance_m=min_clearance,
+            nearest_obstacle=nearest,
+        ), memory
+    if force_norm < params.force_epsilon:
         return _hold(
             Status.STALLED,
             "net force vanished: local minimum",
@@ -238,7 +259,7 @@ def plan(
             min_clearance_m=min_clearance,
             nearest_obstacle=nearest,
             forces=forces,
-            heading_ideal_rad=heading_ideal,
+            heading_ideal_enu_rad=heading_ideal,
         ), memory
 
     # Progress watchdog: no approach by stall_progress_m within the window -> stalled.
@@ -259,7 +280,7 @@ def plan(
             min_clearance_m=min_clearance,
             nearest_obstacle=nearest,
             forces=forces,
-            heading_ideal_rad=heading_ideal,
+            heading_ideal_enu_rad=heading_ideal,
         ), memory
 
     heading_desired = math.atan2(total_y, total_x)
@@ -287,8 +308,8 @@ def plan(
         "",
         heading,
         speed,
-        heading_ideal_rad=heading_ideal,
-        heading_desired_rad=heading_desired,
+        heading_ideal_enu_rad=heading_ideal,
+        heading_desired_enu_rad=heading_desired,
         turn_ideal_rad=turn_ideal,
         turn_rad=turn,
         band=band,

@@ -109,19 +109,42 @@ def _prd_potential(obstacles: ObstacleSet, heading_v: float, k: float, d: float)
 @pytest.mark.parametrize(
     ("q", "heading_v"), [((-80.0, 7.0), 0.05), ((-60.0, -20.0), 0.6), ((30.0, 90.0), -1.2)]
 )
-def test_predictive_force1_is_minus_radial_derivative(q, heading_v: float) -> None:
+def test_predictive_force1_is_the_radial_part_of_the_gradient(q, heading_v: float) -> None:
+    """Around a circle the bearing to the centre is unchanged by a radial move, so the
+    finite-difference gradient's radial part is F_prd1 alone; both directions come from
+    shapely distances, independently of the planner's closest-point formula."""
     poly = circle_polygon(0.0, 0.0, 20.0, vertices=512)
     qv = np.array(q)
-    _, query, tb, dev = _prd_setup(poly, qv, heading_v)
+    obstacles, query, tb, dev = _prd_setup(poly, qv, heading_v)
     k, d = 54.4, 60.0
     f1, _ = f.predictive_forces(qv, query.closest_xy_m, query.clearance_m, tb, dev, k, d)
-    rho = query.clearance_m[0]
-    dudrho = (
-        f.predictive_potential(np.array([rho + H]), dev, k, d)
-        - f.predictive_potential(np.array([rho - H]), dev, k, d)
-    )[0] / (2 * H)
-    grad_rho = (qv - query.closest_xy_m[0]) / rho
-    np.testing.assert_allclose(f1[0], -dudrho * grad_rho, rtol=1e-6)
+    grad_rho = fd_grad(lambda p: float(obstacles.distances(p[0], p[1])[0]), qv)
+    grad_rho /= np.linalg.norm(grad_rho)
+    grad_u = fd_grad(_prd_potential(obstacles, heading_v, k, d), qv, h=1e-4)
+    radial = -float(grad_u @ grad_rho)
+    assert math.hypot(*f1[0]) == pytest.approx(radial, rel=2e-3)
+    np.testing.assert_allclose(f1[0] / math.hypot(*f1[0]), grad_rho, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("poly", "q", "heading_v"),
+    [
+        (shapely.box(60, -20, 100, 20), (0.0, 5.0), 0.0),
+        (shapely.box(60, -20, 100, 20), (10.0, -40.0), 0.5),
+        (circle_polygon(200, 0, 60).difference(circle_polygon(170, 0, 55)), (0.0, 3.0), 0.0),
+        (circle_polygon(200, 0, 60).difference(circle_polygon(170, 0, 55)), (60.0, -30.0), 0.2),
+    ],
+)
+def test_predictive_force2_descends_the_potential_for_polygons(poly, q, heading_v) -> None:
+    """For any outline F_prd2 lies along the bearing part of -grad U_prd (the two tangent
+    vertices need not be equidistant, so not exactly): it always descends the potential."""
+    qv = np.array(q)
+    obstacles, query, tb, dev = _prd_setup(poly, qv, heading_v)
+    f1, f2 = f.predictive_forces(qv, query.closest_xy_m, query.clearance_m, tb, dev, 54.4, 60.0)
+    grad = fd_grad(_prd_potential(obstacles, heading_v, 54.4, 60.0), qv, h=1e-4)
+    bearing_part = -grad - f1[0]
+    cos = float(bearing_part @ f2[0]) / (np.linalg.norm(bearing_part) * np.linalg.norm(f2[0]))
+    assert cos > 0.9
 
 
 @pytest.mark.parametrize(

@@ -11,12 +11,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from papf_companion.planning import ObstacleSet, circle_polygon
-from papf_companion.planning.angles import (
-    compass_to_enu_rad,
-    enu_to_compass_rad,
-    wrap_pi,
-    wrap_pi_array,
-)
+from papf_companion.planning.angles import wrap_pi, wrap_pi_array
 
 
 def ray_hits(poly, x: float, y: float, bearing: float, length: float = 1e4) -> bool:
@@ -124,17 +119,6 @@ def test_wrap_pi_range_and_identity(a: float) -> None:
     v = float(wrap_pi_array(np.array([a]))[0])
     assert -math.pi < v <= math.pi
     assert abs(wrap_pi(v - w)) < 1e-9
-
-
-@given(st.floats(-10, 10))
-def test_compass_enu_round_trip(a: float) -> None:
-    back = compass_to_enu_rad(enu_to_compass_rad(a))
-    assert abs(wrap_pi(back - a)) < 1e-9
-
-
-def test_compass_convention() -> None:
-    assert enu_to_compass_rad(0.0) == pytest.approx(math.pi / 2)  # east is 090
-    assert enu_to_compass_rad(math.pi / 2) == pytest.approx(0.0)  # north is 000
 
 
 def test_invalid_polygon_is_rejected_with_its_name() -> None:

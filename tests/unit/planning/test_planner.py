@@ -36,7 +36,7 @@ def test_ideal_heading_is_atan2_of_the_force_in_every_quadrant(quadrant) -> None
     gx, gy = 300.0 * quadrant[0], 200.0 * quadrant[1]
     out = step(OwnShip(0, 0, 0, 2), Goal(gx, gy), NONE, angle_limit=False)
     assert out.status is Status.OK
-    assert out.heading_ideal_rad == pytest.approx(math.atan2(gy, gx))
+    assert out.heading_ideal_enu_rad == pytest.approx(math.atan2(gy, gx))
     assert out.heading_enu_rad == pytest.approx(math.atan2(gy, gx))
 
 
@@ -87,9 +87,62 @@ def test_non_finite_inputs_are_no_safe_command_naming_the_field(own: OwnShip) ->
     assert math.isfinite(out.heading_enu_rad) and out.speed_mps == 0.0
 
 
-def test_non_finite_goal() -> None:
-    out = step(OwnShip(0, 0, 0, 2), Goal(math.nan, 0))
-    assert out.status is Status.NO_SAFE_COMMAND and "goal.x_m" in out.reason
+@pytest.mark.parametrize(
+    ("goal", "field"),
+    [
+        (Goal(math.nan, 0), "goal.x_m"),
+        (Goal(0, math.inf), "goal.y_m"),
+        (Goal(300, 0, math.nan), "goal.acceptance_radius_m"),
+        (Goal(300, 0, 0.0), "goal.acceptance_radius_m"),
+        (Goal(1e160, 0), "goal.x_m"),
+        (Goal(1.7e308, 1.7e308), "goal.x_m"),
+    ],
+)
+def test_bad_goal_fields_are_no_safe_command_naming_the_field(goal: Goal, field: str) -> None:
+    for variant in ("tapf", "papf"):
+        out, _ = plan(
+            PlannerInputs(OwnShip(0, 0, 0, 2), goal, ISLAND), PlannerParams.for_variant(variant)
+        )
+        assert out.status is Status.NO_SAFE_COMMAND
+        assert field in out.reason and out.speed_mps == 0.0
+
+
+@pytest.mark.parametrize("speed", [-5.0, 1e3])
+def test_out_of_range_own_speed_is_no_safe_command(speed: float) -> None:
+    out = step(OwnShip(0, 0, 0, speed), Goal(300, 0))
+    assert out.status is Status.NO_SAFE_COMMAND and "own.speed_mps" in out.reason
+
+
+def test_vehicle_exactly_on_an_outline_is_inside() -> None:
+    box = ObstacleSet([shapely.box(50, -10, 70, 10)], ["pier"])
+    out = step(OwnShip(50.0, 0.0, 0, 2), Goal(300, 0), box)
+    assert out.status is Status.INSIDE_OBSTACLE
+
+
+def test_a_lagoon_counts_as_part_of_its_island() -> None:
+    """Holes are filled: the outline is the shore, a boat in the lagoon is inside."""
+    atoll = circle_polygon(0, 0, 50).difference(circle_polygon(0, 0, 30))
+    obstacles = ObstacleSet([atoll], ["atoll"])
+    assert not obstacles.polygons[0].interiors
+    assert step(OwnShip(-10, 0, 0, 2), Goal(300, 0), obstacles).status is Status.INSIDE_OBSTACLE
+    out = step(OwnShip(-70, 0, 0, 2), Goal(300, 0), obstacles)
+    assert out.status is Status.OK and out.min_clearance_m == pytest.approx(20.0, abs=0.2)
+
+
+def test_headings_far_outside_pi_are_wrapped() -> None:
+    out = step(OwnShip(0, 0, 41 * math.pi, 2), Goal(300, 0), NONE)
+    assert out.status is Status.OK and -math.pi < out.heading_enu_rad <= math.pi
+
+
+def test_goal_at_the_vehicle_is_reached() -> None:
+    assert step(OwnShip(300, 0, 0, 0), Goal(300, 0), NONE).status is Status.REACHED
+
+
+@pytest.mark.filterwarnings("ignore:overflow:RuntimeWarning", "ignore:invalid:RuntimeWarning")
+def test_overflowing_forces_are_no_safe_command_not_an_exception() -> None:
+    params = PlannerParams(k_rep=1e300, rep_goal_exponent=4.0)
+    out, _ = plan(PlannerInputs(OwnShip(75, 0, 0, 2), Goal(9e5, 0), ISLAND), params)
+    assert out.status is Status.NO_SAFE_COMMAND and "overflow" in out.reason
 
 
 def test_collinear_tapf_stalls_with_a_status_and_papf_gets_round() -> None:
@@ -136,7 +189,7 @@ def test_exactly_cancelling_forces_report_a_local_minimum() -> None:
 
 def test_step_cap_ends_every_run() -> None:
     run = run_kinematic(OwnShip(0, 0, 0, 2), Goal(1000, 0), NONE, PlannerParams(), 10)
-    assert run.metrics.steps == 10 and run.metrics.status == "stalled"
+    assert run.metrics.steps == 10 and run.metrics.status == "step_cap"
     assert "step cap" in run.metrics.reason
 
 
@@ -160,7 +213,7 @@ def test_diagnostics_carry_each_force_term() -> None:
     assert f.repulsive_1[0] < 0  # the island ahead pushes back
     assert math.hypot(*f.predictive_2) > 0
     total = f.total
-    assert math.atan2(total[1], total[0]) == pytest.approx(out.heading_desired_rad)
+    assert math.atan2(total[1], total[0]) == pytest.approx(out.heading_desired_enu_rad)
     assert out.nearest_obstacle == "island" and out.min_clearance_m == pytest.approx(20.0, abs=0.1)
 
 

@@ -23,7 +23,8 @@ METRIC_KEYS = {
     "total_heading_change_deg",
     "heading_reversals",
     "min_clearance_m",
-}
+}  # the issue's list; every run also carries these:
+EXTRA_KEYS = {"reason", "mean_speed_mps", "max_turn_deg_per_step_after_10s"}
 
 
 @pytest.fixture(scope="module")
@@ -41,9 +42,11 @@ def test_results_have_exactly_the_documented_shape(results: dict) -> None:
     assert set(results["crescent"]) == {"tapf", "papf"}
     assert set(results["reachability"]) == {"tapf", "papf"}
     for m in [*results["table1"].values(), *results["crescent"].values()]:
-        assert set(m) >= METRIC_KEYS
+        assert set(m) == METRIC_KEYS | EXTRA_KEYS
     for r in results["reachability"].values():
+        assert set(r) == {"reached", "total", "runs"}
         assert r["total"] == 11 and len(r["runs"]) == 11
+        assert all(set(run) == METRIC_KEYS | EXTRA_KEYS | {"goal"} for run in r["runs"])
         assert r["reached"] == sum(run["reached"] for run in r["runs"])
     out = Path(results["_out"])
     for name in (
@@ -69,6 +72,8 @@ def test_table1_claims(results: dict) -> None:
     # PAPF: fewest steps, max turn at the AL limit, the smoothest path.
     assert t["papf"]["steps"] < min(t[v]["steps"] for v in ("tapf", "al", "al_va"))
     assert t["papf"]["max_turn_deg_per_step"] <= limit_deg + 1e-9
+    # Its turns at the limit are the first swing onto its course; underway it turns gently.
+    assert t["papf"]["max_turn_deg_per_step_after_10s"] < 0.25 * limit_deg
     assert t["papf"]["total_heading_change_deg"] < min(
         t[v]["total_heading_change_deg"] for v in ("tapf", "al", "al_va")
     )
@@ -78,11 +83,21 @@ def test_crescent_traps_tapf_and_papf_escapes(results: dict) -> None:
     c = results["crescent"]
     assert not c["tapf"]["reached"] and c["tapf"]["status"] == "stalled"
     assert c["papf"]["reached"] and c["papf"]["min_clearance_m"] > 0
+    assert c["tapf"]["heading_reversals"] > 100  # it shakes at the back of the bay
+
+
+def test_papf_leaves_the_crescent_to_starboard(results: dict) -> None:
+    """On the symmetry axis a zero deviation counts as >= 0: PAPF passes the southern horn."""
+    from papf_companion.reproduce import load_experiments, run_variant
+
+    run = run_variant(load_experiments().crescent, "papf")
+    assert run.metrics.reached
+    assert run.xy_m[:, 1].min() < -55.0 and run.xy_m[:, 1].max() < 5.0
 
 
 def test_reachability_tapf_some_papf_all(results: dict) -> None:
     r = results["reachability"]
-    assert 0 < r["tapf"]["reached"] < 11
+    assert r["tapf"]["reached"] == 6
     # TAPF fails exactly in the island's shadow, where start, island and goal line up.
     for run in r["tapf"]["runs"]:
         in_shadow = abs(run["goal"]["y_m"]) <= 50.0
@@ -128,3 +143,15 @@ def test_cli_bad_scenario_exits_2_with_one_line(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert "wind" in proc.stderr and "unknown key" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_sensitivity_rows_match_the_doc() -> None:
+    """docs/reproduction.md: the crescent is escaped from d_prd = 60 m; below 50 m PAPF also
+    misses the centre reachability goal."""
+    from papf_companion.reproduce import sensitivity
+
+    rows = {r["d_prd_m"]: r for r in sensitivity()}
+    for d_prd, row in rows.items():
+        assert row["table1_reached"]
+        assert row["crescent_reached"] is (d_prd >= 60.0)
+        assert row["reachability_reached"] == (11 if d_prd >= 50.0 else 10)

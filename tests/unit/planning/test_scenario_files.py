@@ -12,6 +12,7 @@ from papf_companion.config.scenario import load_planner_scenario
 ROOT = Path(__file__).resolve().parents[3]
 GOOD = """\
 name: t
+variant: papf
 dt_s: 0.2
 start: {x_m: 0, y_m: 0, heading_deg: 0, speed_mps: 2}
 goal: {x_m: 100, y_m: 0}
@@ -44,11 +45,33 @@ def test_good_file_and_degree_conversion(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("old", "new", "key", "line", "fix"),
     [
-        ("dt_s: 0.2", "dt_s: 0.2\nspeed: 3", "speed", 3, "known keys"),
-        ("radius_m: 5", "radius_m: -5", "obstacles[0].circle.radius_m", 7, "allowed range"),
-        ("radius_m: 5", "radius_m: .nan", "obstacles[0].circle.radius_m", 7, "allowed range"),
-        ("radius_m: 5", "radius_m: five", "obstacles[0].circle.radius_m", 7, "number"),
-        ("turn_rate_max_degps: 10", "turn_rate_degps: 10", "planner.turn_rate_degps", 9, "known"),
+        ("dt_s: 0.2", "dt_s: 0.2\nspeed: 3", "speed", 4, "goals"),
+        ("radius_m: 5", "radius_m: -5", "obstacles[0].circle.radius_m", 8, "allowed range"),
+        ("radius_m: 5", "radius_m: .nan", "obstacles[0].circle.radius_m", 8, "allowed range"),
+        ("radius_m: 5", "radius_m: five", "obstacles[0].circle.radius_m", 8, "number"),
+        (
+            "turn_rate_max_degps: 10",
+            "turn_rate_degps: 10",
+            "planner.turn_rate_degps",
+            10,
+            "turn_rate_max_degps",
+        ),
+        ("turn_rate_max_degps: 10", "va_theta2_deg: 200", "planner.va_theta2_deg", 10, "[0, 180]"),
+        (
+            "turn_rate_max_degps: 10",
+            "va_theta1_deg: 40",
+            "planner.va_theta1_deg",
+            10,
+            "va_theta2_deg",
+        ),
+        (
+            "turn_rate_max_degps: 10",
+            "min_speed_mps: 9",
+            "planner.cruise_speed_mps",
+            None,
+            "reorder",
+        ),
+        ("turn_rate_max_degps: 10", "predictive: false", "planner.predictive", 10, "variant"),
         ("goal: {x_m: 100, y_m: 0}", "goal: {x_m: 52, y_m: 3}", None, None, None),
     ],
 )
@@ -92,3 +115,37 @@ def test_goal_and_goals_are_exclusive(tmp_path: Path) -> None:
     text = GOOD + "goals:\n  - {x_m: 1, y_m: 1}\n"
     with pytest.raises(ConfigError, match="exactly one of"):
         load_planner_scenario(write(tmp_path, text))
+
+
+def test_yaml_1_2_floats_are_numbers(tmp_path: Path) -> None:
+    text = GOOD.replace("turn_rate_max_degps: 10", "force_epsilon: 1e-9\n  k_rep: 2e2")
+    s = load_planner_scenario(write(tmp_path, text))
+    assert s.params.force_epsilon == 1e-9 and s.params.k_rep == 200.0
+
+
+def test_switches_without_a_variant(tmp_path: Path) -> None:
+    text = GOOD.replace("variant: papf\n", "").replace(
+        "turn_rate_max_degps: 10", "predictive: false"
+    )
+    s = load_planner_scenario(write(tmp_path, text))
+    assert s.params.variant.value == "al_va"
+
+
+def test_a_crescent_that_is_a_ring_is_rejected(tmp_path: Path) -> None:
+    text = GOOD.replace(
+        "circle: {x_m: 50, y_m: 3, radius_m: 5}",
+        "crescent: {x_m: 50, y_m: 3, outer_radius_m: 20, inner_radius_m: 5, inner_offset_m: 2}",
+    )
+    with pytest.raises(ConfigError, match="crescent") as err:
+        load_planner_scenario(write(tmp_path, text))
+    assert err.value.key == "obstacles[0].crescent"
+
+
+def test_every_planner_parameter_has_a_yaml_key() -> None:
+    from dataclasses import fields
+
+    from papf_companion.config.scenario import PLANNER_KEYS, SWITCH_KEYS
+    from papf_companion.planning import PlannerParams
+
+    covered = {target for target, *_ in PLANNER_KEYS.values()} | set(SWITCH_KEYS) | {"dt_s"}
+    assert covered == {f.name for f in fields(PlannerParams)}
