@@ -166,9 +166,10 @@ class _Checker:
         line = self.lines.get(path)
         probe = path
         while line is None and probe:
-            probe = re.sub(r"(\.[^.\[\]]+|\[\d+\])$", "", probe)
-            if probe == path:
+            parent = re.sub(r"(\.[^.\[\]]+|\[\d+\])$", "", probe)
+            if parent == probe:  # a top-level key with no line: nothing left to strip
                 break
+            probe = parent
             line = self.lines.get(probe)
         where = f"{self.source}:{line}" if line is not None else self.source
         return ScenarioError(f"{where}: {path}: {problem}. Fix: {fix}")

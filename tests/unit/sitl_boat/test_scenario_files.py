@@ -154,3 +154,12 @@ def test_duplicate_key_is_an_error(tmp_path: Path) -> None:
 def test_missing_file(tmp_path: Path) -> None:
     with pytest.raises(ScenarioError, match="cannot read"):
         load_scenario(tmp_path / "nope.yaml")
+
+
+def test_an_error_without_a_line_number_still_names_the_key() -> None:
+    """Data built in code has no line numbers; the error must still come back (not hang)."""
+    from sitl_boat.scenario import scenario_from_dict
+
+    home = {"lat_deg": 50.0, "lon_deg": -1.0, "alt_m": 0.0, "heading_deg": 0.0}
+    with pytest.raises(ScenarioError, match=r"traffic\[0\]\.bogus"):
+        scenario_from_dict({"home": home, "traffic": [{"mmsi": 1, "bogus": 2}]}, "x.yaml")

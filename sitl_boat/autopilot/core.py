@@ -1,0 +1,635 @@
+"""The autopilot emulation: MAVLink messages in, MAVLink messages and a ControlTarget out.
+
+Sans-IO: nothing here opens a socket or reads a clock. The caller feeds decoded messages with
+the id of the link they came on, sensor samples from the world, and the simulated time; it
+collects the queued outgoing messages (each addressed to one link, or to all) and the
+ControlTarget for the next physics step. Behaviour follows ArduRover (see docs/sitl_boat.md).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from sitl_boat.autopilot import commands, guided, telemetry
+from sitl_boat.autopilot.ais import AisSender, AisTable
+from sitl_boat.autopilot.estimate import Estimator, GpsSample, Location
+from sitl_boat.autopilot.mission import (
+    DO_CHANGE_SPEED,
+    NAV_LOITER_UNLIM,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_WAYPOINT,
+    MissionItem,
+    MissionProtocol,
+)
+from sitl_boat.autopilot.modes import (
+    ENTERABLE,
+    POSITION_MODES,
+    VELOCITY_MODES,
+    Mode,
+)
+from sitl_boat.autopilot.navigation import NavOutput, follow_track, loiter
+from sitl_boat.autopilot.params import (
+    STREAM_CHANNELS,
+    STREAM_PARAM_DEFAULTS,
+    ParamSpec,
+    ParamStore,
+    autopilot_param_specs,
+)
+from sitl_boat.autopilot.streams import AIS_VESSEL, DATA_STREAM_GROUPS, GROUPS, LinkStreams
+from sitl_boat.control import STOP, ControlTarget
+from sitl_boat.geodesy import LocalFrame
+
+SYSID = 1
+COMPID = 1
+BROADCAST: None = None
+
+# MAV_SEVERITY
+SEV_CRITICAL = 2
+SEV_WARNING = 4
+SEV_NOTICE = 5
+SEV_INFO = 6
+
+HOME_MIN_CHANGE_M = 0.5
+"""Rover moves home to the vehicle while disarmed when it drifts further than this."""
+
+
+@dataclass(slots=True)
+class Outgoing:
+    """A message to send on one link (``link``) or on every link (``link is None``)."""
+
+    link: int | None
+    msg: Any
+
+
+@dataclass(slots=True)
+class LinkState:
+    """What the autopilot keeps per link (MAVLink channel)."""
+
+    channel: int
+    streams: LinkStreams
+    ais: AisSender = field(default_factory=AisSender)
+
+
+@dataclass(slots=True)
+class Counters:
+    """Input statistics: nothing malformed or unexpected is ever fatal, only counted."""
+
+    received: int = 0
+    malformed: int = 0
+    unknown: int = 0
+    not_for_us: int = 0
+    ignored: int = 0
+    dropped_guided: int = 0
+
+
+@dataclass(slots=True)
+class Nav:
+    """The navigation demand of the current mode (local ENU metres)."""
+
+    submode: str = "stop"
+    """stop | loiter | wp | heading | turn_rate"""
+    dest: tuple[float, float] | None = None
+    origin: tuple[float, float] | None = None
+    speed_mps: float = 0.0
+    heading_rad: float = 0.0
+    turn_rate_radps: float = 0.0
+    target_time_s: float = 0.0
+    notify_reached: bool = False
+    held_heading_rad: float = 0.0
+    last: NavOutput | None = None
+
+
+class Autopilot:
+    """ArduRover-like autopilot over a LocalFrame; one instance per simulated vehicle."""
+
+    def __init__(self, frame: LocalFrame, *, param_overrides: Mapping[str, float] | None = None,
+                 extra_params: Iterable[ParamSpec] = (), epoch_unix_s: float = 0.0,
+                 ekf_settle_s: float = 3.0, params_source: str = "params") -> None:
+        self.frame = frame
+        self.params = ParamStore([*autopilot_param_specs(), *extra_params])
+        if param_overrides:
+            self.params.apply_overrides(param_overrides, params_source)
+        self.params.subscribe(self._on_param_changed)
+        self.est = Estimator(frame, settle_s=ekf_settle_s)
+        self.epoch_unix_s = epoch_unix_s
+        self.now_s = 0.0
+        self.armed = False
+        self.counters = Counters()
+        self.links: dict[int, LinkState] = {}
+        self.outbox: list[Outgoing] = []
+        self._statustext_id = 0
+        self.home: Location | None = None
+        self.nav = Nav()
+        self.ais = AisTable()
+        self.throttle_pct = 0
+        self.mission = MissionProtocol(self._home_item, self._send, self._on_mission_changed,
+                                       self.statustext)
+        self.auto_seq = 0
+        self.auto_hold_until_s: float | None = None
+        self.auto_complete = False
+        self.auto_speed_mps: float | None = None
+        self.guided_speed_mps: float | None = None
+        self.mode = Mode.MANUAL
+        self._position_was_ok = False
+        self._tick_cache: dict[int, Any] = {}
+        initial = int(self.params.get("INITIAL_MODE"))
+        if initial in ENTERABLE and initial not in POSITION_MODES:
+            self.mode = Mode(initial)
+        self._enter_mode_state(self.mode)
+
+    # ---------------------------------------------------------------------------------------
+    # links and output
+    # ---------------------------------------------------------------------------------------
+    def add_link(self, link: int) -> None:
+        """Register a link; it gets the first free channel's SRn_ rates (capped at SR3_)."""
+        used = {state.channel for state in self.links.values()}
+        channel = next((c for c in range(STREAM_CHANNELS) if c not in used),
+                       STREAM_CHANNELS - 1)
+        rates = {suffix: self.params.get(f"SR{channel}_{suffix}")
+                 for suffix, _ in STREAM_PARAM_DEFAULTS}
+        self.links[link] = LinkState(channel, LinkStreams(channel, rates))
+
+    def remove_link(self, link: int) -> None:
+        self.links.pop(link, None)
+
+    def _send(self, link: int | None, msg: Any) -> None:
+        self.outbox.append(Outgoing(link, msg))
+
+    def take_outgoing(self) -> list[Outgoing]:
+        out, self.outbox = self.outbox, []
+        return out
+
+    def statustext(self, severity: int, text: str) -> None:
+        """Queue a STATUSTEXT to every link (ArduPilot's GCS_SEND_TEXT).
+
+        Texts longer than one message's 50 characters go out as MAVLink 2 chunks sharing a
+        non-zero ``id`` with increasing ``chunk_seq``, as ArduPilot sends them.
+        """
+        raw = text.encode("ascii", "replace")
+        if len(raw) <= 50:
+            self._send(BROADCAST, mavlink.MAVLink_statustext_message(severity, raw))
+            return
+        self._statustext_id = self._statustext_id % 65535 + 1
+        for seq, start in enumerate(range(0, len(raw), 50)):
+            self._send(BROADCAST, mavlink.MAVLink_statustext_message(
+                severity, raw[start:start + 50], self._statustext_id, seq))
+
+    # ---------------------------------------------------------------------------------------
+    # parameters
+    # ---------------------------------------------------------------------------------------
+    @property
+    def wp_speed_mps(self) -> float:
+        return self.params.get("WP_SPEED")
+
+    @property
+    def guid_timeout_s(self) -> float:
+        return max(self.params.get("GUID_TIMEOUT"), 0.1)
+
+    def _on_param_changed(self, name: str, value: float) -> None:
+        if name.startswith("SR") and "_" in name and name[2:name.index("_")].isdigit():
+            channel = int(name[2:name.index("_")])
+            suffix = name[name.index("_") + 1:]
+            for state in self.links.values():
+                if state.channel == channel and suffix in GROUPS:
+                    state.streams.set_group_rate(suffix, value)
+
+    # ---------------------------------------------------------------------------------------
+    # sensors
+    # ---------------------------------------------------------------------------------------
+    def update_sensors(self, now_s: float, heading_rad: float, yaw_rate_radps: float,
+                       gps: GpsSample | None = None, throttle: float | None = None) -> None:
+        """Feed the compass every step and a GPS reading whenever the receiver has a new one."""
+        self.now_s = now_s
+        self.est.update_attitude(heading_rad, yaw_rate_radps)
+        if gps is not None:
+            self.est.update_gps(gps, now_s)
+        else:
+            self.est.predict(now_s)
+        if throttle is not None:
+            self.throttle_pct = round(max(-1.0, min(1.0, throttle)) * 100)
+        if self.est.position_ok and not self._position_was_ok:
+            self._position_was_ok = True
+            self.statustext(SEV_INFO, "EKF3 IMU0 is using GPS")
+            self._update_home(force=True)
+        elif self.est.position_ok and not self.armed and gps is not None:
+            self._update_home()
+
+    def ingest_ais(self, reports: list[Any], now_s: float) -> None:
+        """New AIS reports from the receiver (the world's traffic)."""
+        if reports:
+            self.ais.ingest(reports, now_s)
+
+    def _update_home(self, force: bool = False) -> None:
+        here = self.est.location()
+        if self.home is not None and not force:
+            moved = math.hypot(here.x_east_m - self.home.x_east_m,
+                               here.y_north_m - self.home.y_north_m)
+            # ArduRover's threshold is 0.5 m of (smooth) EKF position; scale it by the GPS
+            # accuracy so receiver noise alone does not keep moving home
+            eph_m = float(getattr(self.est.gps, "eph_m", 0.0) or 0.0)
+            if moved <= max(HOME_MIN_CHANGE_M, 2.0 * eph_m):
+                return
+        self.set_home(here)
+
+    def set_home(self, loc: Location) -> None:
+        self.home = loc
+        self._send(BROADCAST, telemetry.home_position(self))
+
+    def _home_item(self) -> MissionItem:
+        home = self.home or self.est.location()
+        return MissionItem(0, 0, NAV_WAYPOINT, 0, 1, 0.0, 0.0, 0.0, 0.0,
+                           round(home.lat_deg * 1e7), round(home.lon_deg * 1e7), home.alt_m)
+
+    # ---------------------------------------------------------------------------------------
+    # input dispatch
+    # ---------------------------------------------------------------------------------------
+    def count_malformed(self, n: int) -> None:
+        self.counters.malformed += n
+
+    def receive(self, link: int, msg: Any, now_s: float) -> None:
+        """Handle one decoded message that arrived on ``link``; never raises on bad content."""
+        self.now_s = now_s
+        self.counters.received += 1
+        if link not in self.links:
+            self.add_link(link)
+        name = msg.get_type()
+        if name.startswith("UNKNOWN") or name == "BAD_DATA":
+            self.counters.unknown += 1
+            return
+        target_system = getattr(msg, "target_system", 0)
+        target_component = getattr(msg, "target_component", 0)
+        if target_system not in (0, SYSID) or (
+                target_system == SYSID and target_component not in (0, COMPID)):
+            self.counters.not_for_us += 1
+            return
+        handler = _HANDLERS.get(name)
+        if handler is None:
+            self.counters.ignored += 1
+            return
+        try:
+            handler(self, msg, link)
+        except (ValueError, TypeError, OverflowError, KeyError, IndexError, AttributeError):
+            # a message whose fields decode but make no sense (e.g. NaN where an int is used)
+            self.counters.malformed += 1
+
+    # ---------------------------------------------------------------------------------------
+    # modes
+    # ---------------------------------------------------------------------------------------
+    def set_mode(self, number: int) -> bool:
+        """Rover::set_mode: False (with ArduRover's STATUSTEXT) when the mode cannot start."""
+        if number not in ENTERABLE:
+            return False
+        mode = Mode(number)
+        if mode == self.mode:
+            return True
+        if mode in POSITION_MODES and not self.est.position_ok:
+            self.statustext(SEV_WARNING, "Flight mode change failed")
+            return False
+        if mode in VELOCITY_MODES and not self.est.position_ok:
+            self.statustext(SEV_WARNING, "Flight mode change failed")
+            return False
+        if mode in (Mode.AUTO, Mode.RTL, Mode.SMART_RTL) and self.home is None:
+            self.statustext(SEV_WARNING, "Flight mode change failed")
+            return False
+        if mode == Mode.AUTO and self.mission.count <= 1:
+            self.statustext(SEV_NOTICE, "No Mission. Can't set AUTO.")
+            self.statustext(SEV_WARNING, "Flight mode change failed")
+            return False
+        self.mode = mode
+        self._enter_mode_state(mode)
+        return True
+
+    def _here(self) -> tuple[float, float]:
+        return self.est.x_east_m, self.est.y_north_m
+
+    def start_loiter(self) -> None:
+        self.nav = Nav(submode="loiter", dest=self._here(),
+                       held_heading_rad=self.est.heading_rad)
+
+    def _start_wp(self, dest: tuple[float, float], speed_mps: float, notify: bool) -> None:
+        self.nav = Nav(submode="wp", dest=dest, origin=self._here(), speed_mps=speed_mps,
+                       notify_reached=notify, held_heading_rad=self.est.heading_rad)
+
+    def _enter_mode_state(self, mode: Mode) -> None:
+        self.guided_speed_mps = None
+        if mode == Mode.GUIDED or mode == Mode.LOITER:
+            self.start_loiter()
+        elif mode in (Mode.RTL, Mode.SMART_RTL) and self.home is not None:
+            self._start_wp((self.home.x_east_m, self.home.y_north_m), self._rtl_speed(), True)
+        elif mode == Mode.AUTO:
+            self._auto_start()
+        else:
+            self.nav = Nav(submode="stop", held_heading_rad=self.est.heading_rad)
+
+    def _rtl_speed(self) -> float:
+        rtl = self.params.get("RTL_SPEED")
+        return rtl if rtl > 0.0 else self.wp_speed_mps
+
+    # -- guided -----------------------------------------------------------------------------
+    def apply_guided(self, target: guided.GuidedTarget | None) -> None:
+        """Act on a parsed guided target (the caller has checked the mode is GUIDED)."""
+        if target is None:
+            self.counters.dropped_guided += 1
+            return
+        now = self.now_s
+        if isinstance(target, guided.Refused):
+            self.statustext(SEV_INFO, target.text)
+        elif isinstance(target, guided.HeadingSpeed):
+            self.nav = Nav(submode="heading", heading_rad=target.heading_rad,
+                           speed_mps=target.speed_mps, target_time_s=now)
+        elif isinstance(target, guided.TurnRateSpeed):
+            self.nav = Nav(submode="turn_rate", turn_rate_radps=target.turn_rate_radps,
+                           speed_mps=target.speed_mps, target_time_s=now)
+        elif isinstance(target, guided.PositionTarget):
+            self.guided_goto(target)
+
+    def guided_goto(self, target: guided.PositionTarget) -> None:
+        if target.lat_e7 is not None and target.lon_e7 is not None:
+            x, y = self.frame.to_local_xy(target.lat_e7 * 1e-7, target.lon_e7 * 1e-7)
+        elif target.x_east_m is not None and target.y_north_m is not None:
+            x, y = target.x_east_m, target.y_north_m
+        else:
+            return
+        speed = self.guided_speed_mps if self.guided_speed_mps is not None else \
+            self.wp_speed_mps
+        self._start_wp((x, y), speed, True)
+
+    def set_desired_speed(self, speed_mps: float) -> bool:
+        """DO_CHANGE_SPEED: Mode::set_desired_speed of the current mode."""
+        if not math.isfinite(speed_mps) or speed_mps < 0.0:
+            return False
+        sub = self.nav.submode
+        if self.mode == Mode.GUIDED:
+            if sub in ("heading", "turn_rate", "stop"):
+                return False
+            self.guided_speed_mps = speed_mps
+            if sub == "wp":
+                self.nav.speed_mps = speed_mps
+            return True
+        if self.mode == Mode.AUTO:
+            self.auto_speed_mps = speed_mps
+            if sub == "wp":
+                self.nav.speed_mps = speed_mps
+            return True
+        if self.mode in (Mode.RTL, Mode.SMART_RTL, Mode.LOITER):
+            if sub == "wp":
+                self.nav.speed_mps = speed_mps
+            return True
+        return False
+
+    # -- auto -------------------------------------------------------------------------------
+    def _auto_start(self) -> None:
+        if self.auto_complete or not 0 < self.mission.current_seq < self.mission.count:
+            self.mission.current_seq = 1
+        self.auto_complete = False
+        self.auto_speed_mps = None
+        self._auto_run_from(self.mission.current_seq)
+
+    def _auto_run_from(self, seq: int) -> None:
+        """Run DO items inline from ``seq`` and start the first NAV item found."""
+        self.auto_hold_until_s = None
+        while seq < self.mission.count:
+            item = self.mission.item(seq)
+            if item is None:
+                break
+            if item.command == DO_CHANGE_SPEED:
+                if item.param2 > 0.0:
+                    self.auto_speed_mps = item.param2
+                seq += 1
+                continue
+            if item.command in (NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH):
+                self._set_auto_seq(seq)
+                speed = self.auto_speed_mps or self.wp_speed_mps
+                if item.command == NAV_RETURN_TO_LAUNCH:
+                    home = self.home or self.est.location()
+                    dest = (home.x_east_m, home.y_north_m)
+                    speed = self._rtl_speed()
+                elif item.x == 0 and item.y == 0:
+                    dest = self._here()
+                else:
+                    dest = self.frame.to_local_xy(item.x * 1e-7, item.y * 1e-7)
+                origin = self.nav.dest if self.nav.submode == "wp" and self.nav.dest else \
+                    self._here()
+                self.nav = Nav(submode="wp", dest=dest, origin=origin, speed_mps=speed,
+                               held_heading_rad=self.est.heading_rad)
+                return
+            seq += 1  # commands this emulation does not act on are skipped
+        self._auto_finish()
+
+    def _set_auto_seq(self, seq: int) -> None:
+        if seq != self.mission.current_seq:
+            self.mission.current_seq = seq
+            self._send(BROADCAST, telemetry.mission_current(self))
+        self.auto_seq = seq
+
+    def _auto_finish(self) -> None:
+        self.auto_complete = True
+        self.statustext(SEV_NOTICE, "Mission Complete")
+        if int(self.params.get("MIS_DONE_BEHAVE")) == 1:
+            self.start_loiter()
+        else:
+            self.mode = Mode.HOLD
+            self._enter_mode_state(Mode.HOLD)
+
+    def _auto_reached(self, dist_m: float) -> None:
+        seq = self.mission.current_seq
+        item = self.mission.item(seq)
+        if item is None:
+            self._auto_finish()
+            return
+        if item.command == NAV_LOITER_UNLIM:
+            dest = self.nav.dest
+            self.start_loiter()
+            if dest is not None:
+                self.nav.dest = dest
+            self.auto_hold_until_s = math.inf
+            return
+        self.statustext(SEV_INFO, f"Reached waypoint #{seq} dist {round(dist_m)}m")
+        self._send(BROADCAST, mavlink.MAVLink_mission_item_reached_message(seq))
+        delay = item.param1 if item.command == NAV_WAYPOINT and item.param1 > 0 else 0.0
+        if delay > 0.0:
+            self.auto_hold_until_s = self.now_s + delay
+            self.nav = Nav(submode="stop", held_heading_rad=self.est.heading_rad,
+                           dest=self.nav.dest)
+            return
+        self._auto_run_from(seq + 1)
+
+    def _on_mission_changed(self) -> None:
+        self.auto_complete = False
+        if self.mode == Mode.AUTO:
+            if self.mission.count <= 1:
+                self.mode = Mode.HOLD
+                self._enter_mode_state(Mode.HOLD)
+            else:
+                self._auto_run_from(self.mission.current_seq)
+
+    def set_mission_current(self, seq: int) -> bool:
+        if not self.mission.set_current(seq):
+            return False
+        self.auto_complete = False
+        if self.mode == Mode.AUTO:
+            self._auto_run_from(seq)
+        self._send(BROADCAST, telemetry.mission_current(self))
+        return True
+
+    # ---------------------------------------------------------------------------------------
+    # arming
+    # ---------------------------------------------------------------------------------------
+    def prearm_failure(self) -> str | None:
+        """The first failing pre-arm check, or None when the vehicle may arm."""
+        if int(self.params.get("ARMING_CHECK")) == 0:
+            return None
+        if not self.est.have_fix:
+            return "GPS 1: Bad fix"
+        if not self.est.position_ok:
+            return "AHRS: waiting for home"
+        return None
+
+    def arm(self, force: bool) -> bool:
+        if self.armed:
+            return True
+        if not force:
+            failure = self.prearm_failure()
+            if failure is not None:
+                self.statustext(SEV_CRITICAL, f"PreArm: {failure}")
+                return False
+        self.armed = True
+        return True
+
+    def disarm(self) -> bool:
+        self.armed = False
+        return True
+
+    # ---------------------------------------------------------------------------------------
+    # the per-step update
+    # ---------------------------------------------------------------------------------------
+    def step(self, now_s: float) -> ControlTarget:
+        """Run the mode logic and telemetry for time ``now_s``; return the hull demand."""
+        self.now_s = now_s
+        target = self._run_mode(now_s)
+        self.mission.update(now_s)
+        self._send_streams(now_s)
+        return target if self.armed else STOP
+
+    def _run_mode(self, now_s: float) -> ControlTarget:
+        mode = self.mode
+        nav = self.nav
+        if mode == Mode.HOLD:
+            return STOP
+        if mode in (Mode.MANUAL, Mode.ACRO, Mode.STEERING, Mode.SIMPLE):
+            return _MANUAL_IDLE
+        sub = nav.submode
+        if sub in ("heading", "turn_rate"):
+            if now_s - nav.target_time_s > self.guid_timeout_s:
+                self.statustext(SEV_WARNING, f"target not received last "
+                                             f"{self.guid_timeout_s:g}secs, stopping")
+                self.start_loiter()
+            elif sub == "heading":
+                return ControlTarget("heading", heading_rad=nav.heading_rad,
+                                     speed_mps=nav.speed_mps)
+            else:
+                return ControlTarget("turn_rate", turn_rate_radps=nav.turn_rate_radps,
+                                     speed_mps=nav.speed_mps)
+        nav = self.nav
+        x, y = self._here()
+        if nav.submode == "wp" and nav.dest is not None and nav.origin is not None:
+            final = mode != Mode.AUTO or self._is_last_nav()
+            out = follow_track(x, y, nav.origin, nav.dest, nav.speed_mps,
+                               self.params.get("WP_RADIUS"), slow_at_end=final)
+            nav.last = out
+            if out.reached:
+                self._wp_reached(out)
+                return self._run_mode_after_reach(now_s)
+            return ControlTarget("heading", heading_rad=out.heading_rad,
+                                 speed_mps=out.speed_mps)
+        if nav.submode == "loiter" and nav.dest is not None:
+            return self._loiter_target(x, y)
+        if mode == Mode.AUTO and self.auto_hold_until_s is not None and \
+                now_s >= self.auto_hold_until_s:
+            self._auto_run_from(self.mission.current_seq + 1)
+        return STOP
+
+    def _run_mode_after_reach(self, now_s: float) -> ControlTarget:
+        if self.nav.submode == "loiter" and self.nav.dest is not None:
+            x, y = self._here()
+            return self._loiter_target(x, y)
+        if self.nav.submode == "wp":
+            return ControlTarget("heading", heading_rad=self.est.heading_rad, speed_mps=0.0)
+        return STOP
+
+    def _loiter_target(self, x: float, y: float) -> ControlTarget:
+        nav = self.nav
+        assert nav.dest is not None
+        out = loiter(x, y, self.est.heading_rad, nav.held_heading_rad, nav.dest,
+                     self.params.get("LOIT_RADIUS"), self.params.get("LOIT_SPEED_GAIN"),
+                     self.guided_speed_mps or self.wp_speed_mps,
+                     forward_only=int(self.params.get("LOIT_TYPE")) == 1)
+        nav.last = out
+        if not out.reached:
+            nav.held_heading_rad = out.heading_rad
+        return ControlTarget("heading", heading_rad=out.heading_rad, speed_mps=out.speed_mps)
+
+    def _is_last_nav(self) -> bool:
+        for seq in range(self.mission.current_seq + 1, self.mission.count):
+            item = self.mission.item(seq)
+            if item is not None and item.command in (NAV_WAYPOINT, NAV_LOITER_UNLIM,
+                                                     NAV_RETURN_TO_LAUNCH):
+                return False
+        return True
+
+    def _wp_reached(self, out: NavOutput) -> None:
+        mode = self.mode
+        if mode == Mode.AUTO:
+            self._auto_reached(out.wp_distance_m)
+            return
+        if mode == Mode.GUIDED:
+            if self.nav.notify_reached:
+                self._send(BROADCAST, mavlink.MAVLink_mission_item_reached_message(0))
+            self.start_loiter()
+            return
+        if mode in (Mode.RTL, Mode.SMART_RTL):
+            if self.nav.notify_reached:
+                self.statustext(SEV_INFO, "Reached destination")
+            self.start_loiter()
+            return
+        self.start_loiter()
+
+    # ---------------------------------------------------------------------------------------
+    # telemetry streams
+    # ---------------------------------------------------------------------------------------
+    def _send_streams(self, now_s: float) -> None:
+        cache = self._tick_cache
+        cache.clear()
+        for link, state in self.links.items():
+            for msg_id in state.streams.due(now_s):
+                if msg_id == AIS_VESSEL:
+                    msg = state.ais.next_message(self.ais, now_s)
+                else:
+                    if msg_id in cache:
+                        msg = cache[msg_id]
+                    else:
+                        msg = cache[msg_id] = telemetry.build(self, msg_id)
+                if msg is not None:
+                    self.outbox.append(Outgoing(link, msg))
+
+    def request_data_stream(self, link: int, stream_id: int, rate_hz: int, start: int) -> None:
+        state = self.links.get(link)
+        groups = DATA_STREAM_GROUPS.get(stream_id)
+        if state is None or groups is None or start not in (0, 1):
+            return
+        rate = float(rate_hz) if start == 1 else 0.0
+        for group in groups:
+            state.streams.set_group_rate(group, rate)
+            name = f"SR{state.channel}_{group}"
+            if name in self.params:
+                self.params.set(name, rate)
+
+
+_MANUAL_IDLE = ControlTarget("manual", throttle=0.0, steering=0.0)
+
+_HANDLERS = commands.HANDLERS

@@ -1,0 +1,62 @@
+"""ArduRover's mode numbers and the per-mode properties the MAVLink surface exposes.
+
+The numbers are ArduRover's ``Mode::Number`` (Rover/mode.h); ground stations map them to names
+through pymavlink's ``mode_mapping_rover``, so they must match exactly.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+
+class Mode(IntEnum):
+    """Rover custom_mode numbers."""
+
+    MANUAL = 0
+    ACRO = 1
+    STEERING = 3
+    HOLD = 4
+    LOITER = 5
+    FOLLOW = 6
+    SIMPLE = 7
+    DOCK = 8
+    CIRCLE = 9
+    AUTO = 10
+    RTL = 11
+    SMART_RTL = 12
+    GUIDED = 15
+    INITIALISING = 16
+
+
+# Modes this simulator can enter. FOLLOW, DOCK and CIRCLE need libraries it does not emulate,
+# so asking for them fails the way ArduRover fails a mode whose enter() returns false.
+ENTERABLE = frozenset({
+    Mode.MANUAL, Mode.ACRO, Mode.STEERING, Mode.HOLD, Mode.LOITER, Mode.SIMPLE,
+    Mode.AUTO, Mode.RTL, Mode.SMART_RTL, Mode.GUIDED,
+})
+
+# Mode::is_autopilot_mode(): sets MAV_MODE_FLAG_GUIDED_ENABLED, sends NAV_CONTROLLER_OUTPUT.
+AUTOPILOT_MODES = frozenset({
+    Mode.LOITER, Mode.FOLLOW, Mode.DOCK, Mode.CIRCLE, Mode.AUTO, Mode.RTL, Mode.SMART_RTL,
+    Mode.GUIDED,
+})
+
+# Mode::has_manual_input(): sets MAV_MODE_FLAG_MANUAL_INPUT_ENABLED.
+MANUAL_INPUT_MODES = frozenset({Mode.MANUAL, Mode.ACRO, Mode.STEERING, Mode.SIMPLE})
+
+# Mode::requires_position(): entering these needs a good EKF position estimate.
+POSITION_MODES = frozenset({
+    Mode.LOITER, Mode.FOLLOW, Mode.DOCK, Mode.CIRCLE, Mode.AUTO, Mode.RTL, Mode.SMART_RTL,
+    Mode.GUIDED,
+})
+
+# Mode::requires_velocity(): ACRO, STEERING and SIMPLE need a velocity estimate.
+VELOCITY_MODES = frozenset({Mode.ACRO, Mode.STEERING, Mode.SIMPLE}) | POSITION_MODES
+
+
+def mode_name(number: int) -> str:
+    """Upper-case name as ground stations print it, or ``MODE(n)`` for unknown numbers."""
+    try:
+        return Mode(number).name
+    except ValueError:
+        return f"MODE({number})"

@@ -1,0 +1,280 @@
+"""Telemetry messages built from the autopilot's state, in MAVLink units.
+
+This is the edge where SI units become degE7, mm, cm/s and centidegrees. time_boot_ms and
+every other timestamp follow simulated time; SYSTEM_TIME's Unix time is 0 until the GPS has a
+fix (as ArduPilot's RTC), then the simulated epoch plus simulated time.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from sitl_boat.autopilot.modes import AUTOPILOT_MODES, MANUAL_INPUT_MODES, Mode
+from sitl_boat.autopilot.navigation import wrap_pi
+from sitl_boat.autopilot.streams import (
+    AIS_VESSEL,
+    ATTITUDE,
+    AUTOPILOT_VERSION,
+    EKF_STATUS_REPORT,
+    GLOBAL_POSITION_INT,
+    GPS_RAW_INT,
+    HEARTBEAT,
+    HOME_POSITION,
+    LOCAL_POSITION_NED,
+    MISSION_CURRENT,
+    NAV_CONTROLLER_OUTPUT,
+    POSITION_TARGET_GLOBAL_INT,
+    SYS_STATUS,
+    SYSTEM_TIME,
+    VFR_HUD,
+)
+
+if TYPE_CHECKING:
+    from sitl_boat.autopilot.core import Autopilot
+
+__all__ = ["AIS_VESSEL", "build"]
+
+FIRMWARE_VERSION = (4, 7, 0)
+FIRMWARE_TYPE_DEV = 0
+FIRMWARE_NAME = "ArduRover V4.7.0-dev (sitl_boat)"
+
+MAV_TYPE_SURFACE_BOAT = 11
+MAV_AUTOPILOT_ARDUPILOTMEGA = 3
+MAV_STATE_STANDBY = 3
+MAV_STATE_ACTIVE = 4
+
+# MAV_MODE_FLAG
+FLAG_CUSTOM_MODE_ENABLED = 1
+FLAG_GUIDED_ENABLED = 8
+FLAG_MANUAL_INPUT_ENABLED = 64
+FLAG_SAFETY_ARMED = 128
+
+# MAV_SYS_STATUS_SENSOR
+S_GYRO, S_ACCEL, S_MAG, S_GPS = 1, 2, 4, 32
+S_RATE_CONTROL, S_ATTITUDE_STAB, S_YAW_POSITION = 1024, 2048, 4096
+S_XY_POSITION_CONTROL, S_MOTOR_OUTPUTS = 16384, 32768
+S_AHRS, S_BATTERY, S_PREARM = 0x200000, 0x2000000, 0x10000000
+S_GEOFENCE = 0x100000
+"""Not present, but ArduPilot reports the fence healthy whenever it is not breached."""
+ROVER_MODE_SENSORS = S_RATE_CONTROL | S_ATTITUDE_STAB | S_YAW_POSITION | S_XY_POSITION_CONTROL
+
+# MAV_PROTOCOL_CAPABILITY bits ArduRover advertises
+CAPABILITIES = (1 | 2 | 4 | 8 | 16 | 32 | 64 | 128 | 256 | 1024 | 2048 | 4096 | 8192 | 16384
+                | 65536 | 131072)
+
+POSITION_TARGET_TYPE_MASK = 0xF000 | 56 | 448 | 1024 | 2048
+"""GCS_MAVLINK_Rover::send_position_target_global_int: only x/y/z are meaningful."""
+
+
+def time_boot_ms(ap: Autopilot) -> int:
+    return int(ap.now_s * 1000.0) & 0xFFFFFFFF
+
+
+def heartbeat(ap: Autopilot) -> Any:
+    mode = ap.mode
+    base = FLAG_CUSTOM_MODE_ENABLED
+    if mode in MANUAL_INPUT_MODES:
+        base |= FLAG_MANUAL_INPUT_ENABLED
+    if mode in AUTOPILOT_MODES:
+        base |= FLAG_GUIDED_ENABLED
+    if ap.armed:
+        base |= FLAG_SAFETY_ARMED
+    status = MAV_STATE_STANDBY if mode == Mode.HOLD else MAV_STATE_ACTIVE
+    return mavlink.MAVLink_heartbeat_message(
+        MAV_TYPE_SURFACE_BOAT, MAV_AUTOPILOT_ARDUPILOTMEGA, base, int(mode), status, 3)
+
+
+def sys_status(ap: Autopilot) -> Any:
+    present = (S_GYRO | S_ACCEL | S_MAG | S_GPS | S_AHRS | S_BATTERY | S_PREARM
+               | S_MOTOR_OUTPUTS | ROVER_MODE_SENSORS)
+    enabled = S_GYRO | S_ACCEL | S_MAG | S_GPS | S_AHRS | S_BATTERY | S_PREARM
+    health = S_GYRO | S_ACCEL | S_MAG | S_BATTERY | S_GEOFENCE
+    if ap.armed:
+        enabled |= S_MOTOR_OUTPUTS
+        health |= S_MOTOR_OUTPUTS
+    if ap.mode not in (Mode.MANUAL, Mode.HOLD):
+        enabled |= S_RATE_CONTROL | S_ATTITUDE_STAB
+        health |= S_RATE_CONTROL | S_ATTITUDE_STAB
+    if ap.mode in AUTOPILOT_MODES:
+        enabled |= S_YAW_POSITION | S_XY_POSITION_CONTROL
+        health |= S_YAW_POSITION | S_XY_POSITION_CONTROL
+    if ap.est.have_fix:
+        health |= S_GPS
+    if ap.est.position_ok:
+        health |= S_AHRS
+    if ap.prearm_failure() is None:
+        health |= S_PREARM
+    return mavlink.MAVLink_sys_status_message(
+        present, enabled, health, 100, 12600, 0, 100, 0, 0, 0, 0, 0, 0)
+
+
+def gps_raw_int(ap: Autopilot) -> Any:
+    gps = ap.est.gps
+    if gps is None:
+        return mavlink.MAVLink_gps_raw_int_message(
+            int(ap.now_s * 1e6), 0, 0, 0, 0, 65535, 65535, 0, 65535, 0)
+    vel = math.hypot(gps.vel_north_mps, gps.vel_east_mps)
+    fix = gps.fix_type >= 3
+    cog = round(math.degrees(math.atan2(gps.vel_east_mps, gps.vel_north_mps)) * 100) % 36000
+    hdop = getattr(gps, "hdop", 99.99)
+    vdop = getattr(gps, "vdop", hdop)
+    eph_m = getattr(gps, "eph_m", 99.99)
+    epv_m = getattr(gps, "epv_m", eph_m)
+    return mavlink.MAVLink_gps_raw_int_message(
+        int(getattr(gps, "time_s", ap.now_s) * 1e6), int(gps.fix_type),
+        round(gps.lat_deg * 1e7) if fix else 0, round(gps.lon_deg * 1e7) if fix else 0,
+        round(gps.alt_m * 1000) if fix else 0,
+        min(round(hdop * 100), 65535), min(round(vdop * 100), 65535),
+        min(round(vel * 100), 65535) if fix else 0, cog if fix and vel > 0.05 else 0,
+        int(getattr(gps, "satellites_visible", getattr(gps, "satellites", 0))),
+        round(gps.alt_m * 1000) if fix else 0, min(round(eph_m * 1000), 2**32 - 1),
+        min(round(epv_m * 1000), 2**32 - 1), min(round(0.1 * 1000), 2**32 - 1), 0, 0)
+
+
+def _heading_cdeg(rad: float) -> int:
+    return round(math.degrees(rad) * 100) % 36000
+
+
+def global_position_int(ap: Autopilot) -> Any:
+    est = ap.est
+    loc = est.location() if est.position_ok else None
+    home_alt = ap.home.alt_m if ap.home is not None else 0.0
+    if loc is None:
+        return mavlink.MAVLink_global_position_int_message(
+            time_boot_ms(ap), 0, 0, 0, 0, 0, 0, 0, _heading_cdeg(est.heading_rad))
+    return mavlink.MAVLink_global_position_int_message(
+        time_boot_ms(ap), round(loc.lat_deg * 1e7), round(loc.lon_deg * 1e7),
+        round(loc.alt_m * 1000), round((loc.alt_m - home_alt) * 1000),
+        round(est.vel_north_mps * 100), round(est.vel_east_mps * 100), 0,
+        _heading_cdeg(est.heading_rad))
+
+
+def local_position_ned(ap: Autopilot) -> Any | None:
+    est = ap.est
+    origin = est.origin
+    if origin is None:
+        return None
+    return mavlink.MAVLink_local_position_ned_message(
+        time_boot_ms(ap), est.y_north_m - origin.y_north_m, est.x_east_m - origin.x_east_m,
+        0.0, est.vel_north_mps, est.vel_east_mps, 0.0)
+
+
+def attitude(ap: Autopilot) -> Any:
+    est = ap.est
+    return mavlink.MAVLink_attitude_message(
+        time_boot_ms(ap), 0.0, 0.0, wrap_pi(est.heading_rad), 0.0, 0.0, est.yaw_rate_radps)
+
+
+def vfr_hud(ap: Autopilot) -> Any:
+    est = ap.est
+    speed = est.speed_mps if est.have_fix else 0.0
+    alt = est.gps.alt_m if est.gps is not None and est.have_fix else 0.0
+    return mavlink.MAVLink_vfr_hud_message(
+        speed, speed, round(math.degrees(est.heading_rad)) % 360, ap.throttle_pct, alt, 0.0)
+
+
+def nav_controller_output(ap: Autopilot) -> Any | None:
+    if ap.mode not in AUTOPILOT_MODES:
+        return None
+    nav = ap.nav
+    out = nav.last
+    if nav.submode in ("heading", "turn_rate") or out is None:
+        # ArduRover 4.7 reports nav_bearing 0 under guided heading / turn-rate control
+        return mavlink.MAVLink_nav_controller_output_message(0.0, 0.0, 0, 0, 0, 0.0, 0.0, 0.0)
+    nav_bearing = round(math.degrees(wrap_pi(out.heading_rad)))
+    wp_bearing = round(math.degrees(wrap_pi(out.wp_bearing_rad)))
+    speed_error = out.speed_mps - ap.est.speed_mps
+    return mavlink.MAVLink_nav_controller_output_message(
+        0.0, 0.0, nav_bearing, wp_bearing, min(round(out.wp_distance_m), 65535), 0.0,
+        speed_error, out.crosstrack_m)
+
+
+def position_target_global_int(ap: Autopilot) -> Any | None:
+    nav = ap.nav
+    if ap.mode not in AUTOPILOT_MODES or nav.submode not in ("wp", "loiter") or \
+            nav.dest is None:
+        return None
+    loc = ap.est.location_from_local(*nav.dest)
+    return mavlink.MAVLink_position_target_global_int_message(
+        time_boot_ms(ap), 0, POSITION_TARGET_TYPE_MASK, round(loc.lat_deg * 1e7),
+        round(loc.lon_deg * 1e7), loc.alt_m, 0, 0, 0, 0, 0, 0, 0, 0)
+
+
+def system_time(ap: Autopilot) -> Any:
+    unix_us = int((ap.epoch_unix_s + ap.now_s) * 1e6) if ap.est.have_fix else 0
+    return mavlink.MAVLink_system_time_message(unix_us, time_boot_ms(ap))
+
+
+def ekf_status_report(ap: Autopilot) -> Any:
+    good = ap.est.position_ok
+    variance = 0.05 if good else 1.0
+    return mavlink.MAVLink_ekf_status_report_message(
+        ap.est.ekf_flags, variance, variance, variance, variance, 0.0, 0.0)
+
+
+def mission_current(ap: Autopilot) -> Any:
+    mission = ap.mission
+    total = mission.count - 1
+    if total <= 0:
+        state = 1  # MISSION_STATE_NO_MISSION
+    elif ap.auto_complete:
+        state = 5  # COMPLETE
+    elif ap.mode == Mode.AUTO:
+        state = 3  # ACTIVE
+    else:
+        state = 2  # NOT_STARTED
+    return mavlink.MAVLink_mission_current_message(
+        mission.current_seq, max(total, 0), state, 1 if ap.mode == Mode.AUTO else 0)
+
+
+def home_position(ap: Autopilot) -> Any | None:
+    home = ap.home
+    if home is None:
+        return None
+    origin = ap.est.origin
+    ox, oy = (origin.x_east_m, origin.y_north_m) if origin is not None else (0.0, 0.0)
+    return mavlink.MAVLink_home_position_message(
+        round(home.lat_deg * 1e7), round(home.lon_deg * 1e7), round(home.alt_m * 1000),
+        home.y_north_m - oy, home.x_east_m - ox, 0.0, (1.0, 0.0, 0.0, 0.0), 0.0, 0.0, 0.0,
+        int(ap.now_s * 1e6))
+
+
+def autopilot_version(ap: Autopilot) -> Any:
+    major, minor, patch = FIRMWARE_VERSION
+    version = (major << 24) | (minor << 16) | (patch << 8) | FIRMWARE_TYPE_DEV
+    return mavlink.MAVLink_autopilot_version_message(
+        CAPABILITIES, version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 0)
+
+
+def send_banner(ap: Autopilot, link: int) -> None:
+    """The STATUSTEXT lines ArduPilot sends when a ground station fetches parameters."""
+    for text in (FIRMWARE_NAME, "Frame: BOAT"):
+        ap._send(link, mavlink.MAVLink_statustext_message(6, text.encode("ascii")[:50]))
+
+
+_BUILDERS: dict[int, Callable[[Autopilot], Any]] = {
+    HEARTBEAT: heartbeat,
+    SYS_STATUS: sys_status,
+    SYSTEM_TIME: system_time,
+    GPS_RAW_INT: gps_raw_int,
+    ATTITUDE: attitude,
+    LOCAL_POSITION_NED: local_position_ned,
+    GLOBAL_POSITION_INT: global_position_int,
+    MISSION_CURRENT: mission_current,
+    NAV_CONTROLLER_OUTPUT: nav_controller_output,
+    VFR_HUD: vfr_hud,
+    POSITION_TARGET_GLOBAL_INT: position_target_global_int,
+    AUTOPILOT_VERSION: autopilot_version,
+    EKF_STATUS_REPORT: ekf_status_report,
+    HOME_POSITION: home_position,
+}
+
+
+def build(ap: Autopilot, msg_id: int) -> Any | None:
+    """The message ``msg_id`` as it would be sent now, or None when it has nothing to say."""
+    builder = _BUILDERS.get(msg_id)
+    return builder(ap) if builder is not None else None

@@ -1,0 +1,206 @@
+"""sitl-boat as a real process driven by real MAVLink clients: pymavlink and MAVProxy."""
+
+from __future__ import annotations
+
+import ast
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil, mavwp
+
+pytestmark = pytest.mark.sitl
+
+ROOT = Path(__file__).resolve().parents[2]
+BIN = Path(sys.executable).parent
+
+
+def connect(port: int, source_system: int = 255) -> mavutil.mavfile:
+    m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=source_system,
+                                   source_component=190, autoreconnect=False)
+    assert m.wait_heartbeat(timeout=10) is not None
+    return m
+
+
+def wait_for(m: mavutil.mavfile, predicate, msg_type, timeout_s: float = 10.0):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        msg = m.recv_match(type=msg_type, blocking=True, timeout=0.5)
+        if msg is not None and predicate(msg):
+            return msg
+    raise AssertionError(f"no matching {msg_type} within {timeout_s} s")
+
+
+def wait_position_ok(m: mavutil.mavfile) -> None:
+    wait_for(m, lambda e: e.flags & 16, "EKF_STATUS_REPORT", 15.0)
+
+
+def command_ack(m: mavutil.mavfile, command: int, timeout_s: float = 5.0) -> int:
+    return wait_for(m, lambda a: a.command == command, "COMMAND_ACK", timeout_s).result
+
+
+def test_pymavlink_ground_station_modes_arming_and_heading_hold(sitl) -> None:
+    m = connect(sitl.port)
+    assert m.messages["HEARTBEAT"].type == 11
+    m.mav.request_data_stream_send(1, 1, 0, 10, 1)
+    wait_position_ok(m)
+    m.set_mode("GUIDED")
+    assert command_ack(m, 176) == 0
+    wait_for(m, lambda hb: hb.custom_mode == 15, "HEARTBEAT")
+    assert m.flightmode == "GUIDED"
+    m.arducopter_arm()
+    assert command_ack(m, 400) == 0
+    m.motors_armed_wait()
+    # heading hold: 90 deg at half thrust, re-sent at 20 Hz wall (1 Hz of simulated time)
+    yaw = math.radians(90.0)
+    q = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+    headings: list[float] = []
+    end = time.monotonic() + 4.0
+    next_send = 0.0
+    while time.monotonic() < end:
+        if time.monotonic() >= next_send:
+            m.mav.set_attitude_target_send(0, 1, 1, 39, q, 0, 0, 0, 0.5)
+            next_send = time.monotonic() + 0.05
+        msg = m.recv_match(type="VFR_HUD", blocking=True, timeout=0.05)
+        if msg is not None:
+            headings.append(msg.heading)
+    assert len(headings) > 20
+    assert headings[0] < 45 or headings[0] > 315  # started north
+    tail = headings[-10:]
+    assert all(abs(h - 90) <= 5 for h in tail), tail
+    assert m.messages["VFR_HUD"].groundspeed > 0.3
+    m.close()
+
+
+def test_pymavlink_mission_upload_and_download(sitl) -> None:
+    m = connect(sitl.port)
+    wait_position_ok(m)
+    home = wait_for(m, lambda h: True, "HOME_POSITION", 10.0) if "HOME_POSITION" not in \
+        m.messages else m.messages["HOME_POSITION"]
+    lat0, lon0 = home.latitude * 1e-7, home.longitude * 1e-7
+    loader = mavwp.MAVWPLoader(target_system=1, target_component=1)
+    for i, (dlat, dlon) in enumerate([(0, 0), (0.0005, 0), (0.0005, 0.0005)]):
+        loader.add(mavutil.mavlink.MAVLink_mission_item_int_message(
+            1, 1, i, 6 if i else 0, 16, 0, 1, 0, 0, 0, 0, round((lat0 + dlat) * 1e7),
+            round((lon0 + dlon) * 1e7), 0))
+    m.waypoint_clear_all_send()
+    wait_for(m, lambda a: a.type == 0, "MISSION_ACK")
+    m.waypoint_count_send(loader.count())
+    for _ in range(loader.count()):
+        req = m.recv_match(type=["MISSION_REQUEST", "MISSION_REQUEST_INT"], blocking=True,
+                           timeout=5)
+        assert req is not None
+        m.mav.send(loader.wp(req.seq))
+    ack = wait_for(m, lambda a: True, "MISSION_ACK")
+    assert ack.type == 0
+    # a second client (a companion) downloads it
+    companion = connect(sitl.port, source_system=1)
+    companion.mav.srcComponent = 191
+    companion.waypoint_request_list_send()
+    count = wait_for(companion, lambda c: True, "MISSION_COUNT").count
+    assert count == 3
+    got = []
+    for seq in range(count):
+        companion.mav.mission_request_int_send(1, 1, seq)
+        got.append(wait_for(companion, lambda it, s=seq: it.seq == s, "MISSION_ITEM_INT"))
+    companion.mav.mission_ack_send(1, 1, 0)
+    assert (got[2].x, got[2].y) == (loader.wp(2).x, loader.wp(2).y)
+    companion.close()
+    m.close()
+
+
+def test_mavproxy_sets_guided_and_arms(sitl, tmp_path) -> None:
+    watcher = connect(sitl.port, source_system=254)
+    wait_position_ok(watcher)
+    mavproxy = [sys.executable, str(BIN / "mavproxy.py"), f"--master=tcp:127.0.0.1:{sitl.port}",
+                "--non-interactive", "--state-basedir", str(tmp_path), "--aircraft", "boat",
+                "--cmd", "mode GUIDED; arm throttle"]
+    proc = subprocess.Popen(mavproxy, cwd=tmp_path, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        hb = wait_for(watcher, lambda h: h.custom_mode == 15 and h.base_mode & 128,
+                      "HEARTBEAT", 20.0)
+        assert mavutil.mode_string_v10(hb) == "GUIDED"
+    finally:
+        os.kill(proc.pid, signal.SIGTERM)
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            os.kill(proc.pid, signal.SIGKILL)
+            proc.wait(5)
+        out = proc.stdout.read() if proc.stdout else ""
+    assert "DO_SET_MODE: ACCEPTED" in out
+    assert "COMPONENT_ARM_DISARM: ACCEPTED" in out
+    watcher.close()
+
+
+def test_lockstep_duration_truth_and_tlog(tmp_path, sitl_tools) -> None:
+    truth = tmp_path / "truth.jsonl"
+    tlog = tmp_path / "run.tlog"
+    sitl = sitl_tools.start_sitl("--lockstep", "--duration-s", "30", "--truth", str(truth),
+                      "--tlog", str(tlog))
+    try:
+        m = connect(sitl.port)  # lockstep starts the clock when this client connects
+        last = None
+        end = time.monotonic() + 20
+        while sitl.proc.poll() is None and time.monotonic() < end:
+            msg = m.recv_match(type="SYSTEM_TIME", blocking=True, timeout=0.2)
+            if msg is not None:
+                last = msg
+        assert sitl.proc.wait(20) == 0
+    finally:
+        sitl_tools.stop(sitl.proc)
+    assert last is not None and last.time_boot_ms >= 28_000
+    lines = truth.read_text().splitlines()
+    assert len(lines) > 10
+    assert "summary" in json.loads(lines[-1])
+    log = mavutil.mavlink_connection(str(tlog))
+    types = set()
+    first_stamp = None
+    while (msg := log.recv_match()) is not None:
+        types.add(msg.get_type())
+        first_stamp = first_stamp or msg._timestamp
+    assert {"HEARTBEAT", "GLOBAL_POSITION_INT", "ATTITUDE"} <= types
+    assert msg is None and first_stamp is not None
+
+
+def test_bad_arguments_exit_2_with_one_line(tmp_path) -> None:
+    bad_yaml = tmp_path / "bad.yaml"
+    bad_yaml.write_text("home: {lat_deg: 50.0, lon_deg: -1.0}\nparams: {WP_SPEEED: 2.0}\n")
+    cases = [["--speedup", "-3"], ["--listen", "serial:/dev/ttyS0"], ["--home", "1,2"],
+             ["--scenario", str(tmp_path / "missing.yaml")], ["--scenario", str(bad_yaml)],
+             ["--speedup", "2", "--lockstep"]]
+    for args in cases:
+        res = subprocess.run([str(BIN / "sitl-boat"), *args], capture_output=True, text=True,
+                             timeout=20)
+        assert res.returncode == 2, (args, res.stderr)
+        lines = res.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("sitl-boat: error:"), (args, lines)
+        assert "Traceback" not in res.stderr
+    res = subprocess.run([str(BIN / "sitl-boat"), "--scenario", str(bad_yaml)],
+                         capture_output=True, text=True, timeout=20)
+    assert "WP_SPEEED" in res.stderr
+
+
+def test_sitl_boat_never_imports_papf_companion() -> None:
+    offenders = []
+    for path in (ROOT / "sitl_boat").rglob("*.py"):
+        tree = ast.parse(path.read_text(), str(path))
+        for node in ast.walk(tree):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            elif isinstance(node, ast.Call) and getattr(node.func, "id", "") == "__import__":
+                names = [a.value for a in node.args if isinstance(a, ast.Constant)]
+            offenders += [f"{path}: {n}" for n in names if str(n).split(".")[0] ==
+                          "papf_companion"]
+    assert offenders == []
+    assert os.path.isdir(ROOT / "sitl_boat")

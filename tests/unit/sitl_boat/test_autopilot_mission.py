@@ -1,0 +1,97 @@
+"""Mission upload/download/clear/set-current and AUTO driving the waypoints."""
+
+from __future__ import annotations
+
+import pytest
+
+from sitl_boat.autopilot import Mode
+
+
+def _upload(h, points_m: list[tuple[float, float]], extra: list | None = None) -> list:
+    """Drive the upload the way a ground station does: answer each MISSION_REQUEST."""
+    frame = h.scenario.frame
+    items = [h.gcs.mission_item_int_encode(1, 1, 0, 0, 16, 0, 1, 0, 0, 0, 0,
+                                           round(frame.lat0_deg * 1e7),
+                                           round(frame.lon0_deg * 1e7), 0)]
+    for x, y in points_m:
+        lat, lon = frame.lat_lon(x, y)
+        items.append(h.gcs.mission_item_int_encode(1, 1, len(items), 6, 16, 0, 1, 0, 0, 0, 0,
+                                                   round(lat * 1e7), round(lon * 1e7), 0))
+    for item in extra or []:
+        item.seq = len(items)
+        items.append(item)
+    h.clear()
+    h.send(h.gcs.mission_count_encode(1, 1, len(items), 0))
+    for _ in range(len(items)):
+        req = h.msgs("MISSION_REQUEST")[-1]
+        assert req.target_system == 255
+        h.clear()
+        h.send(items[req.seq])
+    return h.msgs("MISSION_ACK")
+
+
+def test_upload_then_download_with_request_int(harness) -> None:
+    h = harness.boot()
+    acks = _upload(h, [(0, 50), (50, 50)])
+    assert [a.type for a in acks] == [0]
+    h.clear()
+    h.send(h.gcs.mission_request_list_encode(1, 1, 0))
+    count = h.msgs("MISSION_COUNT")[0].count
+    assert count == 3
+    for seq in range(count):
+        h.send(h.gcs.mission_request_int_encode(1, 1, seq, 0))
+    items = h.msgs("MISSION_ITEM_INT")
+    assert [i.seq for i in items] == [0, 1, 2]
+    assert items[0].x == round(h.ap.home.lat_deg * 1e7)  # seq 0 is the current home
+    lat, lon = h.scenario.frame.lat_lon(50, 50)
+    assert (items[2].x, items[2].y) == (round(lat * 1e7), round(lon * 1e7))
+    h.send(h.gcs.mission_request_encode(1, 1, 2, 0))  # legacy request -> float MISSION_ITEM
+    legacy = h.msgs("MISSION_ITEM")[-1]
+    assert legacy.x == pytest.approx(lat, abs=1e-6)
+    h.send(h.gcs.mission_request_int_encode(1, 1, 9, 0))
+    assert h.msgs("MISSION_ACK")[-1].type == 13  # INVALID_SEQUENCE
+
+
+def test_out_of_sequence_item_and_clear_all(harness) -> None:
+    h = harness.boot()
+    h.send(h.gcs.mission_count_encode(1, 1, 2, 0))
+    h.send(h.gcs.mission_item_int_encode(1, 1, 1, 0, 16, 0, 1, 0, 0, 0, 0, 0, 0, 0))
+    assert h.msgs("MISSION_ACK")[-1].type == 13
+    h.run(9.0)  # stalled upload is cancelled after 8 s
+    assert h.msgs("MISSION_ACK")[-1].type == 15
+    _upload(h, [(0, 30)])
+    assert h.ap.mission.count == 2
+    h.send(h.gcs.mission_clear_all_encode(1, 1, 0))
+    assert h.msgs("MISSION_ACK")[-1].type == 0
+    assert h.ap.mission.count == 1
+
+
+def test_fence_and_rally_lists_are_empty(harness) -> None:
+    h = harness.boot()
+    h.send(h.gcs.mission_request_list_encode(1, 1, 1))
+    assert h.msgs("MISSION_COUNT")[-1].count == 0
+    h.send(h.gcs.mission_count_encode(1, 1, 3, 2))
+    assert h.msgs("MISSION_ACK")[-1].type == 3
+
+
+def test_auto_drives_the_mission_and_holds_at_the_end(harness) -> None:
+    h = harness.boot()
+    _upload(h, [(0, 30), (30, 30)])
+    assert h.arm() == 0
+    assert h.set_mode(Mode.AUTO) == 0
+    h.run_until(lambda: "Mission Complete" in h.texts(), 200.0)
+    reached = [m.seq for m in h.msgs("MISSION_ITEM_REACHED")]
+    assert reached == [1, 2]
+    assert 2 in [m.seq for m in h.msgs("MISSION_CURRENT")]
+    assert h.ap.mode == Mode.HOLD
+    s = h.world.state
+    assert abs(s.x_east_m - 30) < 5 and abs(s.y_north_m - 30) < 5
+
+
+def test_mission_set_current_replies_mission_current(harness) -> None:
+    h = harness.boot()
+    _upload(h, [(0, 30), (30, 30)])
+    h.clear()
+    h.send(h.gcs.mission_set_current_encode(1, 1, 2))
+    assert h.msgs("MISSION_CURRENT")[-1].seq == 2
+    assert h.ap.mission.current_seq == 2
