@@ -6,6 +6,7 @@ import ast
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -115,18 +116,32 @@ def test_pymavlink_mission_upload_and_download(sitl) -> None:
     m.close()
 
 
-def test_mavproxy_sets_guided_and_arms(sitl, tmp_path) -> None:
+def test_mavproxy_sets_guided_arms_and_holds_a_heading(sitl, tmp_path) -> None:
+    """MAVProxy as the ground station: GUIDED, arm, then SET_ATTITUDE_TARGET (type_mask 39,
+    heading in the quaternion) from its message module; its own VFR_HUD readout shows the
+    boat turn to the heading and hold it."""
     watcher = connect(sitl.port, source_system=254)
     wait_position_ok(watcher)
+    start_deg = wait_for(watcher, lambda m: True, "VFR_HUD").heading
+    target_deg = (start_deg + 90) % 360
+    half = math.radians(target_deg) / 2
+    quat = f"[{math.cos(half):.7f},0,0,{math.sin(half):.7f}]"
+    cmds = (
+        "module load message; mode GUIDED; arm throttle; "
+        f"repeat add 0.05 message SET_ATTITUDE_TARGET 0 1 1 39 {quat} 0 0 0 0.5; "
+        "repeat add 0.1 status VFR_HUD"
+    )
     mavproxy = [sys.executable, str(BIN / "mavproxy.py"), f"--master=tcp:127.0.0.1:{sitl.port}",
                 "--non-interactive", "--state-basedir", str(tmp_path), "--aircraft", "boat",
-                "--cmd", "mode GUIDED; arm throttle"]
-    proc = subprocess.Popen(mavproxy, cwd=tmp_path, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+                "--cmd", cmds]
+    proc = subprocess.Popen(mavproxy, cwd=tmp_path, stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         hb = wait_for(watcher, lambda h: h.custom_mode == 15 and h.base_mode & 128,
                       "HEARTBEAT", 20.0)
         assert mavutil.mode_string_v10(hb) == "GUIDED"
+        # 20x speed-up: 1.5 s of wall time is 30 s of boat time, ample for a 90 degree turn.
+        time.sleep(1.5)
     finally:
         os.kill(proc.pid, signal.SIGTERM)
         try:
@@ -137,6 +152,10 @@ def test_mavproxy_sets_guided_and_arms(sitl, tmp_path) -> None:
         out = proc.stdout.read() if proc.stdout else ""
     assert "DO_SET_MODE: ACCEPTED" in out
     assert "COMPONENT_ARM_DISARM: ACCEPTED" in out
+    headings = [int(h) for h in re.findall(r"VFR_HUD \{.*?heading : (\d+)", out)]
+    assert len(headings) >= 5, out[-2000:]
+    errors = [abs((h - target_deg + 180) % 360 - 180) for h in headings]
+    assert max(errors[-3:]) <= 5, headings  # turned to the heading and holding it
     watcher.close()
 
 
