@@ -110,26 +110,21 @@ def reproduce(out_dir: Path, experiments: Experiments | None = None) -> dict[str
     results, runs = run_all(experiments)
     (out_dir / "results.json").write_text(json.dumps(results, indent=2) + "\n")
     (out_dir / "table1.md").write_text(table1_markdown(results))
-    t1 = experiments.table1
-    plot_runs(
-        list(runs["table1"].values()),
-        list(runs["table1"]),
-        t1.obstacles,
-        t1.goals,
-        t1.params,
-        "Table 1: one island, four variants",
-        out_dir / "table1.png",
-    )
-    cr = experiments.crescent
-    plot_runs(
-        list(runs["crescent"].values()),
-        list(runs["crescent"]),
-        cr.obstacles,
-        cr.goals,
-        cr.params,
-        "Crescent (concave) island",
-        out_dir / "crescent.png",
-    )
+    titles = {
+        "table1": "Table 1: one island, four variants",
+        "crescent": "Crescent (concave) island",
+    }
+    for name, title in titles.items():
+        scenario: PlannerScenario = getattr(experiments, name)
+        plot_runs(
+            list(runs[name].values()),
+            list(runs[name]),
+            scenario.obstacles,
+            scenario.goals,
+            scenario.params,
+            title,
+            out_dir / f"{name}.png",
+        )
     re = experiments.reachability
     for v in ("tapf", "papf"):
         reach = results["reachability"][v]

@@ -202,15 +202,13 @@ def plan(
         nearest = obstacles.names[i_near]
         min_clearance = float(clearance[i_near])
 
+    where = {
+        "goal_distance_m": goal_distance,
+        "min_clearance_m": min_clearance,
+        "nearest_obstacle": nearest,
+    }
     if goal_distance <= goal.acceptance_radius_m:
-        return _hold(
-            Status.REACHED,
-            "goal reached",
-            own,
-            goal_distance_m=goal_distance,
-            min_clearance_m=min_clearance,
-            nearest_obstacle=nearest,
-        ), PlannerMemory()
+        return _hold(Status.REACHED, "goal reached", own, **where), PlannerMemory()
 
     # Attractive + repulsive (eqs 1-4) -> ideal heading theta_v.
     f_att = fields.attractive_force_xy(q, g, params.k_att, params.d_goal_parabolic_m)
@@ -239,28 +237,15 @@ def plan(
     total_x = ideal_x + prd1x + prd2x
     total_y = ideal_y + prd1y + prd2y
     forces = ForceTerms(f_att, (rep1x, rep1y), (rep2x, rep2y), (prd1x, prd1y), (prd2x, prd2y))
+    terms = {"forces": forces, "heading_ideal_enu_rad": heading_ideal}
 
     force_norm = math.hypot(total_x, total_y)
     if not math.isfinite(force_norm):  # parameters so extreme that a force overflowed
-        return _hold(
-            Status.NO_SAFE_COMMAND,
-            "force overflowed: check the planner parameters",
-            own,
-            goal_distance_m=goal_distance,
-            min_clearance_m=min_clearance,
-            nearest_obstacle=nearest,
-        ), memory
+        reason = "force overflowed: check the planner parameters"
+        return _hold(Status.NO_SAFE_COMMAND, reason, own, **where), memory
     if force_norm < params.force_epsilon:
-        return _hold(
-            Status.STALLED,
-            "net force vanished: local minimum",
-            own,
-            goal_distance_m=goal_distance,
-            min_clearance_m=min_clearance,
-            nearest_obstacle=nearest,
-            forces=forces,
-            heading_ideal_enu_rad=heading_ideal,
-        ), memory
+        reason = "net force vanished: local minimum"
+        return _hold(Status.STALLED, reason, own, **where, **terms), memory
 
     # Progress watchdog: no approach by stall_progress_m within the window -> stalled.
     if memory.goal_xy_m == g:
@@ -272,16 +257,8 @@ def plan(
     else:
         memory = PlannerMemory(g, best, idle + 1)
     if memory.steps_without_progress >= params.stall_window_steps:
-        return _hold(
-            Status.STALLED,
-            f"no progress toward the goal for {params.stall_window_s:.0f} s: local minimum",
-            own,
-            goal_distance_m=goal_distance,
-            min_clearance_m=min_clearance,
-            nearest_obstacle=nearest,
-            forces=forces,
-            heading_ideal_enu_rad=heading_ideal,
-        ), memory
+        reason = f"no progress toward the goal for {params.stall_window_s:.0f} s: local minimum"
+        return _hold(Status.STALLED, reason, own, **where, **terms), memory
 
     heading_desired = math.atan2(total_y, total_x)
     turn_ideal = ideal_turn(heading_desired, own.heading_enu_rad)
@@ -313,8 +290,6 @@ def plan(
         turn_ideal_rad=turn_ideal,
         turn_rad=turn,
         band=band,
-        goal_distance_m=goal_distance,
-        min_clearance_m=min_clearance,
-        nearest_obstacle=nearest,
+        **where,  # type: ignore[arg-type]
         forces=forces,
     ), memory
