@@ -41,10 +41,11 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="also send MAVLink to this fixed UDP address (repeatable)")
     pace = p.add_mutually_exclusive_group()
     pace.add_argument("--speedup", type=float, default=None, metavar="N",
-                      help="simulated seconds per wall second (default 1)")
+                      help="simulated seconds per wall second (default 1); in every mode the "
+                           "clock starts when the first client connects (at once with --out)")
     pace.add_argument("--lockstep", action="store_true",
-                      help="no wall-clock pacing: frames run back to back once a client is "
-                           "connected, all pending input is handled before each frame")
+                      help="no wall-clock pacing: frames run back to back, all pending input "
+                           "is handled before each frame")
     p.add_argument("--home", metavar="LAT,LON,ALT,HDG", help="override the scenario home")
     p.add_argument("--seed", type=int, help="override the scenario's random seed")
     p.add_argument("--duration-s", type=float, metavar="T",
@@ -115,6 +116,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return sim.run(on_ready=lambda line: print(line, flush=True))
     except OSError as exc:
+        if exc.filename is not None:
+            _fail(f"--tlog {exc.filename}: {exc.strerror or exc}")
         _fail(f"cannot open sockets: {exc.strerror or exc}")
 
 

@@ -60,8 +60,8 @@ class Start:
 class SensorParams:
     """GPS receiver behaviour other than its noise (noise lives in EnvironmentParams)."""
 
-    gps_lock_time_s: float = 3.0
-    """Simulated seconds from start until the GPS reports a 3-D fix."""
+    gps_lock_time_s: float = 10.0
+    """Simulated seconds from start until the GPS reports a 3-D fix (ArduRover's SITL: ~10)."""
     gps_rate_hz: float = 5.0
     """How often a new GPS / compass sample is drawn."""
 

@@ -4,7 +4,10 @@ Each frame: handle all input that has arrived -> feed the autopilot this frame's
 -> let it run its modes and telemetry -> send what it queued -> step the world under its
 ControlTarget. Pacing against the wall clock is the FrameClock's business (real time,
 ``--speedup N`` or ``--lockstep``). In lockstep the frames only start once the first client has
-connected (or at once when an ``--out`` is configured), so a test never misses the boot.
+connected, in every pacing mode, as ArduPilot's SITL waits for a client on SERIAL0 before it
+boots: a client always sees the whole boot (INITIALISING, GPS lock, EKF settle). With an
+``--out`` configured the clock starts at once, since a fixed UDP destination never announces
+itself.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import signal
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -19,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from sitl_boat.autopilot import Autopilot, MavCodec, Outgoing
+from sitl_boat.autopilot.estimate import DEFAULT_EKF_SETTLE_S
 from sitl_boat.autopilot.params import ParamSpec, ParamType
 from sitl_boat.clock import FrameClock
 from sitl_boat.link import Endpoint, LinkHub
@@ -27,8 +32,8 @@ from sitl_boat.tlog import TlogWriter
 from sitl_boat.world import World
 
 DEFAULT_PHYSICS_HZ = 50.0
-DEFAULT_EKF_SETTLE_S = 3.0
 AIS_POLL_PERIOD_S = 0.1
+BOOT_TIME_MAX_S = 3600.0
 
 
 @dataclass
@@ -50,7 +55,11 @@ class SimOptions:
 
 def sim_param_specs(scenario: Scenario, options: SimOptions, settle_s: float,
                     seed: int) -> list[ParamSpec]:
-    """The simulator's own SIM_ parameters (only SIM_SPEEDUP can change while running)."""
+    """The simulator's own SIM_ parameters.
+
+    SIM_SPEEDUP, SIM_GPS_LOCK_S and SIM_EKF_SETTLE_S may be changed with PARAM_SET; the two
+    boot times only matter until the GPS has its first fix / the estimate is good.
+    """
     speedup = options.speedup if options.speedup is not None else 0.0
     return [
         ParamSpec("SIM_SPEEDUP", ParamType.REAL32, speedup, minimum=0.0, maximum=10000.0,
@@ -59,10 +68,12 @@ def sim_param_specs(scenario: Scenario, options: SimOptions, settle_s: float,
         ParamSpec("SIM_RATE_HZ", ParamType.REAL32, options.physics_hz, read_only=True,
                   doc="physics frames per simulated second"),
         ParamSpec("SIM_GPS_LOCK_S", ParamType.REAL32, scenario.sensors.gps_lock_time_s,
-                  read_only=True, doc="simulated s from boot to a 3-D GPS fix"),
+                  minimum=0.0, maximum=BOOT_TIME_MAX_S,
+                  doc="simulated s from boot to a 3-D GPS fix"),
         ParamSpec("SIM_GPS_RATE_HZ", ParamType.REAL32, scenario.sensors.gps_rate_hz,
                   read_only=True),
-        ParamSpec("SIM_EKF_SETTLE_S", ParamType.REAL32, settle_s, read_only=True,
+        ParamSpec("SIM_EKF_SETTLE_S", ParamType.REAL32, settle_s, minimum=0.0,
+                  maximum=BOOT_TIME_MAX_S,
                   doc="s of 3-D fix before the position estimate is good"),
         ParamSpec("SIM_SEED", ParamType.INT32, float(seed), read_only=True),
         ParamSpec("SIM_TRAFFIC_N", ParamType.INT16, float(len(scenario.traffic)),
@@ -109,6 +120,12 @@ class Stepper:
         self.dt_s = dt_s
         self._last_gps_time: float | None = None
         self._next_ais_s = 0.0
+        autopilot.params.subscribe(self._on_param)
+
+    def _on_param(self, name: str, value: float) -> None:
+        """SIM_GPS_LOCK_S moves the world's GPS lock (only while it has not locked yet)."""
+        if name == "SIM_GPS_LOCK_S":
+            self.world.set_gps_lock_time(value)
 
     @property
     def time_s(self) -> float:
@@ -152,11 +169,13 @@ class Simulation:
         self.dt_s = 1.0 / options.physics_hz
         self.clock = FrameClock(self.dt_s, options.speedup)
         self.hub = LinkHub(options.listens, options.outs)
-        self.tlog = TlogWriter(options.tlog_path) if options.tlog_path else None
+        self.tlog: TlogWriter | None = None
+        """Opened by open() once the sockets are bound, so a failed start leaves it alone."""
         self._tlog_codec = MavCodec()
         self.stepper = Stepper(self.world, self.autopilot, self.dt_s)
         self._stop = False
         self._started = False
+        self._encode_warned: set[str] = set()
         self.frames = 0
 
     # -- control ---------------------------------------------------------------------------
@@ -172,8 +191,18 @@ class Simulation:
         return self.world.time_s
 
     def open(self) -> str:
-        """Bind the sockets; return the ready line."""
+        """Bind the sockets, then open the tlog; return the ready line.
+
+        The tlog is opened (and so truncated) only after every socket is bound: a start that
+        fails, e.g. on a port in use, leaves an existing log of an earlier run untouched.
+        """
         self.hub.open()
+        if self.options.tlog_path is not None:
+            try:
+                self.tlog = TlogWriter(self.options.tlog_path)
+            except OSError:
+                self.hub.close()
+                raise
         where = " ".join(str(ep) for ep in self.hub.bound)
         outs = " ".join(f"out:{ep}" for ep in self.hub.out_endpoints)
         mode = "lockstep" if self.clock.lockstep else f"speedup {self.clock.speedup:g}"
@@ -189,7 +218,7 @@ class Simulation:
         ready = self.open()
         if on_ready is not None:
             on_ready(ready)
-        self._started = not self.clock.lockstep or bool(self.options.outs)
+        self._started = bool(self.options.outs)
         self.clock.reanchor()
         try:
             while not self._stop:
@@ -248,26 +277,41 @@ class Simulation:
             self._send(out)
 
     def _send(self, out: list[Outgoing]) -> None:
+        """Pack and send each message; one that cannot be packed is counted and dropped."""
         links = self.hub.links
         tlog = self.tlog
         stamp = self.epoch_unix_s + self.world.time_s
         for item in out:
             first: bytes | None = None
-            if item.link is None:
-                for link in list(links.values()):
-                    data = link.codec.encode(item.msg)
-                    link.send(data)
-                    if first is None:
-                        first = data
-            else:
-                link = links.get(item.link)
-                if link is not None:
-                    first = link.codec.encode(item.msg)
-                    link.send(first)
-            if tlog is not None:
+            failed = False
+            targets = list(links.values()) if item.link is None else \
+                [links[item.link]] if item.link in links else []
+            for link in targets:
+                data = link.codec.try_encode(item.msg)
+                if data is None:
+                    failed = True
+                    break
+                link.send(data)
                 if first is None:
-                    first = self._tlog_codec.encode(item.msg)
+                    first = data
+            if not failed and first is None and tlog is not None:
+                first = self._tlog_codec.try_encode(item.msg)
+                failed = first is None
+            if failed:
+                self._encode_failed(item.msg)
+                continue
+            if tlog is not None and first is not None:
                 tlog.write(stamp, first)
+
+    def _encode_failed(self, msg: Any) -> None:
+        """Count a message that could not be packed; say so once per message type."""
+        counters = self.autopilot.counters
+        counters.encode_failed += 1
+        name = msg.get_type()
+        if name not in self._encode_warned:
+            self._encode_warned.add(name)
+            print(f"sitl-boat: warning: dropped a {name} that could not be packed "
+                  f"(counted in counters.encode_failed)", file=sys.stderr, flush=True)
 
     def shutdown(self) -> None:
         """Flush and close links and logs; write the truth log."""

@@ -185,6 +185,12 @@ class World:
     def gps_locked(self) -> bool:
         return self.time_s >= self.gps_lock_time_s
 
+    def set_gps_lock_time(self, lock_time_s: float) -> None:
+        """Move the first fix (SIM_GPS_LOCK_S); once the receiver has locked it stays locked."""
+        if not self.gps_locked:
+            self.gps_lock_time_s = max(0.0, lock_time_s)
+            self._gps_cache = None
+
     def gps(self) -> GpsReading:
         """The latest GPS output: noisy truth at the last sensor tick (no fix before lock)."""
         cached = self._gps_cache

@@ -40,7 +40,7 @@ environment:
   seed: 1                        # random seed, integer >= 0 (default 0); --seed overrides it
 
 sensors:
-  gps_lock_time_s: 3.0           # simulated time to the first 3-D fix, 0..3600 s (default 3)
+  gps_lock_time_s: 10.0          # simulated time to the first 3-D fix, 0..3600 s (default 10)
   gps_rate_hz: 5.0               # GPS / compass sample rate, 0<..50 Hz (default 5)
 
 boat:                            # own-ship model; every key optional (defaults: a 2 m USV)

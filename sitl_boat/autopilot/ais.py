@@ -4,8 +4,11 @@ Reports are first quantised to the AIS position report's own resolution (1/10000
 arc, 0.1 kn, 0.1 deg COG, whole-degree heading, the ROT "4.733 sqrt(deg/min)" code) and then
 converted to MAVLink units exactly as AP_AIS::decode_position_report does (degE7, cm/s, cdeg,
 cdeg/s clamped to int8), so a client sees the same numbers it would from a real receiver.
-Sending follows AP_AIS::send: one vessel per call, round-robin, a vessel only when it has
-changed since its last send or 30 s have passed; vessels silent for 600 s are dropped.
+Sending follows AP_AIS::send: one vessel per call, round-robin over the receiver's list slots
+(in the order vessels were first heard, a freed slot reused by the next new vessel), a vessel
+only when it has changed since its last send or 30 s have passed; vessels silent for 600 s are
+dropped. As in AP_AIS the send cursor and each vessel's last-send time are shared by all links:
+a vessel sent on one link is not due on another until it changes or 30 s pass.
 """
 
 from __future__ import annotations
@@ -19,6 +22,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 KNOT_MPS = 0.514444
 RESEND_S = 30.0
 TIME_OUT_S = 600.0
+LIST_MAX = 25
+"""AIS_LIST_MAX default: the receiver's vessel list size."""
 
 # AIS_FLAGS
 FLAG_POSITION_ACCURACY = 1
@@ -57,6 +62,8 @@ class AisVesselInfo:
     name: str
     flags: int
     last_update_s: float
+    last_send_s: float | None = None
+    """When AP_AIS last sent this vessel on any link (None: never)."""
 
     def message(self, now_s: float) -> mavlink.MAVLink_ais_vessel_message:
         tslc = int(min(max(now_s - self.last_update_s, 0.0), 65535.0))
@@ -155,39 +162,66 @@ def vessel_info(report: Any, now_s: float) -> AisVesselInfo:
 
 
 class AisTable:
-    """The receiver's vessel list, shared by all links."""
+    """The receiver's vessel list (AP_AIS::_list): fixed slots, shared by all links."""
 
-    def __init__(self) -> None:
-        self.vessels: dict[int, AisVesselInfo] = {}
+    def __init__(self, max_items: int = LIST_MAX) -> None:
+        self.max_items = max_items
+        self.slots: list[AisVesselInfo | None] = []
+
+    @property
+    def vessels(self) -> dict[int, AisVesselInfo]:
+        """The vessels heard, by MMSI, in slot order."""
+        return {v.mmsi: v for v in self.slots if v is not None}
+
+    def _slot_for(self, mmsi: int) -> int:
+        """AP_AIS::get_vessel_index: the vessel's slot, else the first free one, else a new
+        one while the list has room, else the slot of the vessel heard least recently."""
+        free = None
+        for i, info in enumerate(self.slots):
+            if info is None:
+                free = i if free is None else free
+            elif info.mmsi == mmsi:
+                return i
+        if free is not None:
+            return free
+        if len(self.slots) < self.max_items:
+            self.slots.append(None)
+            return len(self.slots) - 1
+        return min(range(len(self.slots)),
+                   key=lambda i: self.slots[i].last_update_s)  # type: ignore[union-attr]
 
     def ingest(self, reports: list[Any], now_s: float) -> None:
         for report in reports:
             report_time = getattr(report, "report_time_s", None)
             stamp = now_s if report_time is None else min(float(report_time), now_s)
             info = vessel_info(report, stamp)
-            self.vessels[info.mmsi] = info
-        stale = [m for m, v in self.vessels.items() if now_s - v.last_update_s > TIME_OUT_S]
-        for mmsi in stale:
-            del self.vessels[mmsi]
+            index = self._slot_for(info.mmsi)
+            old = self.slots[index]
+            if old is not None and old.mmsi == info.mmsi:
+                info.last_send_s = old.last_send_s
+            self.slots[index] = info
+        for i, info in enumerate(self.slots):
+            if info is not None and now_s - info.last_update_s > TIME_OUT_S:
+                self.slots[i] = None
 
 
 class AisSender:
-    """Per-link round-robin cursor and last-send times (AP_AIS::send)."""
+    """AP_AIS::send: one round-robin cursor over the list slots, shared by every link."""
 
     def __init__(self) -> None:
-        self._cursor = -1
-        self._last_send_s: dict[int, float] = {}
+        self._send_index = -1
 
     def next_message(self, table: AisTable, now_s: float
                      ) -> mavlink.MAVLink_ais_vessel_message | None:
-        mmsis = sorted(table.vessels)
-        n = len(mmsis)
-        for step in range(1, n + 1):
-            index = (self._cursor + step) % n
-            info = table.vessels[mmsis[index]]
-            last = self._last_send_s.get(info.mmsi)
+        slots = table.slots
+        n = len(slots)
+        for _ in range(n):
+            self._send_index = (self._send_index + 1) % n
+            info = slots[self._send_index]
+            if info is None:
+                continue
+            last = info.last_send_s
             if last is None or last < info.last_update_s or now_s - last > RESEND_S:
-                self._cursor = index
-                self._last_send_s[info.mmsi] = now_s
+                info.last_send_s = now_s
                 return info.message(now_s)
         return None

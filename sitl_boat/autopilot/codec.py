@@ -1,18 +1,27 @@
-"""Bytes <-> MAVLink messages for one link, tolerant of garbage.
+"""Bytes <-> MAVLink messages for one link, tolerant of garbage in both directions.
 
 One codec per link keeps the parser state and the outgoing sequence number of that channel
 apart, as each of an autopilot's serial ports has its own. Malformed input is counted and
-skipped; it never raises.
+skipped; it never raises. A message that cannot be packed (a field out of its wire type's
+range) is counted and dropped by :meth:`MavCodec.try_encode`, so one bad value costs one
+message, never the process; it does not consume a sequence number, so a receiver sees no
+gap for it.
 """
 
 from __future__ import annotations
 
+import struct
+from collections import Counter
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 VEHICLE_SYSID = 1
 VEHICLE_COMPID = 1
+
+ENCODE_ERRORS = (struct.error, ValueError, TypeError, OverflowError, AttributeError,
+                 IndexError, UnicodeError)
+"""What pymavlink's pack raises for a field it cannot put on the wire."""
 
 
 class MavCodec:
@@ -24,6 +33,8 @@ class MavCodec:
         self._mav.send_callback = None
         self.bad_frames = 0
         self.parse_errors = 0
+        self.encode_failed: Counter[str] = Counter()
+        """Messages dropped because they could not be packed, by message name."""
 
     def decode(self, data: bytes) -> list[Any]:
         """Every complete, valid message in ``data`` (partial frames are kept for later)."""
@@ -50,5 +61,28 @@ class MavCodec:
         mav.have_prefix_error = False
 
     def encode(self, msg: Any) -> bytes:
-        """Pack ``msg`` as this link's next frame."""
-        return bytes(msg.pack(self._mav))
+        """Pack ``msg`` as this link's next frame (raises what pymavlink raises).
+
+        pymavlink's ``pack`` stamps the current sequence number but only ``MAVLink.send``
+        advances it; the codec advances it itself, after a successful pack, so each link
+        numbers its frames 0, 1, 2, ... as an autopilot channel does.
+        """
+        mav = self._mav
+        data = bytes(msg.pack(mav))
+        mav.seq = (mav.seq + 1) % 256
+        return data
+
+    def try_encode(self, msg: Any) -> bytes | None:
+        """Pack ``msg``, or count it under its name in ``encode_failed`` and return None."""
+        try:
+            return self.encode(msg)
+        except ENCODE_ERRORS:
+            self.encode_failed[_name(msg)] += 1
+            return None
+
+
+def _name(msg: Any) -> str:
+    try:
+        return str(msg.get_type())
+    except Exception:
+        return type(msg).__name__

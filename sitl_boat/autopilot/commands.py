@@ -150,9 +150,13 @@ def _dispatch(ap: Autopilot, cmd: Command, link: int, msg: Any) -> int:
         ap._send(link, telemetry.autopilot_version(ap))
         return ACCEPTED
     if c == CMD_GET_HOME_POSITION:
+        # GCS_MAVLINK::handle_command_get_home_position: MSG_HOME, then MSG_ORIGIN
         if ap.home is None:
             return FAILED
         ap._send(link, telemetry.home_position(ap))
+        origin = telemetry.gps_global_origin(ap)
+        if origin is not None:
+            ap._send(link, origin)
         return ACCEPTED
     # CONDITION_YAW (115) has no Rover handler and NAV_SET_YAW_SPEED (213) is compiled out of
     # the default firmware: both, and everything else, are UNSUPPORTED.
@@ -216,10 +220,9 @@ def _request_message(ap: Autopilot, link: int, msg_id: int) -> int:
     if msg_id not in REQUESTABLE:
         return FAILED
     if msg_id == telemetry.AIS_VESSEL:
-        state = ap.links.get(link)
-        msg = state.ais.next_message(ap.ais, ap.now_s) if state is not None else None
+        msg = ap.ais_sender.next_message(ap.ais, ap.now_s)
     else:
-        msg = telemetry.build(ap, msg_id)
+        msg = ap.build(msg_id)
     if msg is not None:
         ap._send(link, msg)
     return ACCEPTED
@@ -237,17 +240,24 @@ def handle_request_data_stream(ap: Autopilot, msg: Any, link: int) -> None:
     ap.request_data_stream(link, msg.req_stream_id, msg.req_message_rate, msg.start_stop)
 
 
-def _send_param(ap: Autopilot, link: int | None, name: str) -> None:
+NO_INDEX = 65535
+"""PARAM_VALUE.param_index when ArduPilot does not know or say it (-1 as uint16)."""
+
+
+def _send_param(ap: Autopilot, link: int | None, name: str, index: int = NO_INDEX) -> None:
+    """One PARAM_VALUE. ArduPilot puts the real index only in PARAM_REQUEST_LIST replies and
+    in answers to a read *by index* (GCS_Param.cpp: reply.param_index = req.param_index);
+    a read by name and every PARAM_SET reply carry 65535 (seen in a real ArduRover tlog)."""
     params = ap.params
     ap._send(link, mavlink.MAVLink_param_value_message(
         name.encode("ascii"), params.get(name), int(params.spec(name).ptype), len(params),
-        params.index(name)))
+        index))
 
 
 def handle_param_request_list(ap: Autopilot, msg: Any, link: int) -> None:
     telemetry.send_banner(ap, link)
-    for name in ap.params.names:
-        _send_param(ap, link, name)
+    for index, name in enumerate(ap.params.names):
+        _send_param(ap, link, name, index)
 
 
 def _param_id(msg: Any) -> str:
@@ -258,8 +268,13 @@ def _param_id(msg: Any) -> str:
 
 
 def handle_param_request_read(ap: Autopilot, msg: Any, link: int) -> None:
-    name = ap.params.name_at(msg.param_index) if msg.param_index >= 0 else _param_id(msg)
-    if name is not None and name in ap.params:
+    if msg.param_index >= 0:
+        name = ap.params.name_at(msg.param_index)
+        if name is not None:
+            _send_param(ap, link, name, msg.param_index)
+        return
+    name = _param_id(msg)
+    if name in ap.params:
         _send_param(ap, link, name)
 
 

@@ -10,14 +10,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl_boat.autopilot import commands, guided, telemetry
 from sitl_boat.autopilot.ais import AisSender, AisTable
-from sitl_boat.autopilot.estimate import Estimator, GpsSample, Location
+from sitl_boat.autopilot.estimate import DEFAULT_EKF_SETTLE_S, Estimator, GpsSample, Location
 from sitl_boat.autopilot.mission import (
     DO_CHANGE_SPEED,
     NAV_LOITER_UNLIM,
@@ -40,7 +40,13 @@ from sitl_boat.autopilot.params import (
     ParamStore,
     autopilot_param_specs,
 )
-from sitl_boat.autopilot.streams import AIS_VESSEL, DATA_STREAM_GROUPS, GROUPS, LinkStreams
+from sitl_boat.autopilot.streams import (
+    AIS_VESSEL,
+    DATA_STREAM_GROUPS,
+    GROUPS,
+    HEARTBEAT,
+    LinkStreams,
+)
 from sitl_boat.control import STOP, ControlTarget
 from sitl_boat.geodesy import LocalFrame
 
@@ -57,6 +63,17 @@ SEV_INFO = 6
 HOME_MIN_CHANGE_M = 0.5
 """Rover moves home to the vehicle while disarmed when it drifts further than this."""
 
+BOOT_INIT_S = 1.0
+"""Simulated seconds spent in INITIALISING (custom_mode 16, MAV_STATE_CALIBRATING) before the
+boot mode. The real vehicle spends 1-2.5 s there calibrating its gyros; it sends only
+HEARTBEAT (and STATUSTEXT) meanwhile, and takes no mode change or arming."""
+
+# MIS_DONE_BEHAVE (ModeAuto::DoneBehaviour, Rover/mode.h)
+DONE_HOLD, DONE_LOITER, DONE_ACRO, DONE_MANUAL = 0, 1, 2, 3
+
+BUILD_ERRORS = (ValueError, TypeError, OverflowError, ArithmeticError, AttributeError)
+"""What a telemetry builder can raise on a nonsense state value (e.g. round(nan))."""
+
 
 @dataclass(slots=True)
 class Outgoing:
@@ -72,7 +89,6 @@ class LinkState:
 
     channel: int
     streams: LinkStreams
-    ais: AisSender = field(default_factory=AisSender)
 
 
 @dataclass(slots=True)
@@ -85,6 +101,11 @@ class Counters:
     not_for_us: int = 0
     ignored: int = 0
     dropped_guided: int = 0
+    encode_failed: int = 0
+    """Outgoing messages dropped because a field did not fit its wire type (the link layer
+    counts them here, by name in each codec's ``encode_failed``)."""
+    build_failed: int = 0
+    """Telemetry messages that could not be built from the current state and were skipped."""
 
 
 @dataclass(slots=True)
@@ -109,7 +130,8 @@ class Autopilot:
 
     def __init__(self, frame: LocalFrame, *, param_overrides: Mapping[str, float] | None = None,
                  extra_params: Iterable[ParamSpec] = (), epoch_unix_s: float = 0.0,
-                 ekf_settle_s: float = 3.0, params_source: str = "params") -> None:
+                 ekf_settle_s: float = DEFAULT_EKF_SETTLE_S,
+                 params_source: str = "params") -> None:
         self.frame = frame
         self.params = ParamStore([*autopilot_param_specs(), *extra_params])
         if param_overrides:
@@ -126,6 +148,8 @@ class Autopilot:
         self.home: Location | None = None
         self.nav = Nav()
         self.ais = AisTable()
+        self.ais_sender = AisSender()
+        """One send cursor for every link, as AP_AIS keeps one _send_index."""
         self.throttle_pct = 0
         self.mission = MissionProtocol(self._home_item, self._send, self._on_mission_changed,
                                        self.statustext)
@@ -134,13 +158,24 @@ class Autopilot:
         self.auto_complete = False
         self.auto_speed_mps: float | None = None
         self.guided_speed_mps: float | None = None
-        self.mode = Mode.MANUAL
+        self.auto_reached_pending: int | None = None
+        """A waypoint with a hold time: MISSION_ITEM_REACHED goes out when the hold ends."""
+        self.mode = Mode.INITIALISING
         self._position_was_ok = False
         self._tick_cache: dict[int, Any] = {}
+        self._enter_mode_state(self.mode)
+
+    def _boot_mode(self) -> Mode:
+        """INITIAL_MODE if it can start without a position estimate, else MANUAL."""
         initial = int(self.params.get("INITIAL_MODE"))
         if initial in ENTERABLE and initial not in POSITION_MODES:
-            self.mode = Mode(initial)
+            return Mode(initial)
+        return Mode.MANUAL
+
+    def _finish_boot(self) -> None:
+        self.mode = self._boot_mode()
         self._enter_mode_state(self.mode)
+        self.statustext(SEV_INFO, "ArduPilot Ready")
 
     # ---------------------------------------------------------------------------------------
     # links and output
@@ -191,6 +226,9 @@ class Autopilot:
         return max(self.params.get("GUID_TIMEOUT"), 0.1)
 
     def _on_param_changed(self, name: str, value: float) -> None:
+        if name == "SIM_EKF_SETTLE_S":
+            self.est.settle_s = value  # only matters until the estimate is good
+            return
         if name.startswith("SR") and "_" in name and name[2:name.index("_")].isdigit():
             channel = int(name[2:name.index("_")])
             suffix = name[name.index("_") + 1:]
@@ -210,19 +248,22 @@ class Autopilot:
             self.est.update_gps(gps, now_s)
         else:
             self.est.predict(now_s)
-        if throttle is not None:
-            self.throttle_pct = round(max(-1.0, min(1.0, throttle)) * 100)
+        if throttle is not None and math.isfinite(throttle):
+            # VFR_HUD.throttle is uint16: GCS_MAVLINK::send_vfr_hud sends
+            # abs(vfr_hud_throttle()), Rover's motors throttle in -100..100 percent
+            self.throttle_pct = min(round(abs(throttle) * 100), 100)
         if self.est.position_ok and not self._position_was_ok:
             self._position_was_ok = True
             self.statustext(SEV_INFO, "EKF3 IMU0 is using GPS")
             self._update_home(force=True)
-        elif self.est.position_ok and not self.armed and gps is not None:
-            self._update_home()
+        elif gps is not None and self.est.have_fix and not self.armed:
+            # ArduRover sets home from the first GPS fix, long before the EKF uses the GPS,
+            # and then moves it with the boat while disarmed
+            self._update_home(force=self.home is None)
 
     def ingest_ais(self, reports: list[Any], now_s: float) -> None:
-        """New AIS reports from the receiver (the world's traffic)."""
-        if reports:
-            self.ais.ingest(reports, now_s)
+        """New AIS reports from the receiver (the world's traffic); also expires old ones."""
+        self.ais.ingest(reports, now_s)
 
     def _update_home(self, force: bool = False) -> None:
         here = self.est.location()
@@ -237,7 +278,12 @@ class Autopilot:
         self.set_home(here)
 
     def set_home(self, loc: Location) -> None:
+        """Move home and announce it: GPS_GLOBAL_ORIGIN (once the EKF has an origin) then
+        HOME_POSITION, the order ArduRover sends them in."""
         self.home = loc
+        origin = telemetry.gps_global_origin(self)
+        if origin is not None:
+            self._send(BROADCAST, origin)
         self._send(BROADCAST, telemetry.home_position(self))
 
     def _home_item(self) -> MissionItem:
@@ -282,7 +328,7 @@ class Autopilot:
     # ---------------------------------------------------------------------------------------
     def set_mode(self, number: int) -> bool:
         """Rover::set_mode: False (with ArduRover's STATUSTEXT) when the mode cannot start."""
-        if number not in ENTERABLE:
+        if number not in ENTERABLE or self.mode == Mode.INITIALISING:
             return False
         mode = Mode(number)
         if mode == self.mode:
@@ -393,6 +439,7 @@ class Autopilot:
     def _auto_run_from(self, seq: int) -> None:
         """Run DO items inline from ``seq`` and start the first NAV item found."""
         self.auto_hold_until_s = None
+        self.auto_reached_pending = None
         while seq < self.mission.count:
             item = self.mission.item(seq)
             if item is None:
@@ -428,13 +475,23 @@ class Autopilot:
         self.auto_seq = seq
 
     def _auto_finish(self) -> None:
+        """ModeAuto::exit_mission: "Mission Complete", then MIS_DONE_BEHAVE.
+
+        0 stops and 1 loiters *within AUTO* (custom_mode stays 10); 2 switches to ACRO and 3
+        to MANUAL, falling back to the stop if that mode cannot start.
+        """
         self.auto_complete = True
+        self.auto_hold_until_s = None
         self.statustext(SEV_NOTICE, "Mission Complete")
-        if int(self.params.get("MIS_DONE_BEHAVE")) == 1:
+        behave = int(self.params.get("MIS_DONE_BEHAVE"))
+        if behave == DONE_LOITER:
             self.start_loiter()
-        else:
-            self.mode = Mode.HOLD
-            self._enter_mode_state(Mode.HOLD)
+            return
+        if behave == DONE_ACRO and self.set_mode(Mode.ACRO):
+            return
+        if behave == DONE_MANUAL and self.set_mode(Mode.MANUAL):
+            return
+        self.nav = Nav(submode="stop", held_heading_rad=self.est.heading_rad)
 
     def _auto_reached(self, dist_m: float) -> None:
         seq = self.mission.current_seq
@@ -449,14 +506,29 @@ class Autopilot:
                 self.nav.dest = dest
             self.auto_hold_until_s = math.inf
             return
-        self.statustext(SEV_INFO, f"Reached waypoint #{seq} dist {round(dist_m)}m")
-        self._send(BROADCAST, mavlink.MAVLink_mission_item_reached_message(seq))
         delay = item.param1 if item.command == NAV_WAYPOINT and item.param1 > 0 else 0.0
+        if item.command == NAV_WAYPOINT:
+            # ModeAuto::verify_nav_wp is the only sender of this text (not verify_RTL)
+            text = f"Reached waypoint #{seq}"
+            if delay > 0.0:
+                text += f". Loiter for {int(delay)} seconds"
+            self.statustext(SEV_INFO, text)
         if delay > 0.0:
+            # the command completes (MISSION_ITEM_REACHED) when the hold ends
             self.auto_hold_until_s = self.now_s + delay
+            self.auto_reached_pending = seq
             self.nav = Nav(submode="stop", held_heading_rad=self.est.heading_rad,
                            dest=self.nav.dest)
             return
+        self._send(BROADCAST, mavlink.MAVLink_mission_item_reached_message(seq))
+        self._auto_run_from(seq + 1)
+
+    def _auto_hold_done(self) -> None:
+        seq = self.mission.current_seq
+        if self.auto_reached_pending is not None:
+            self._send(BROADCAST, mavlink.MAVLink_mission_item_reached_message(
+                self.auto_reached_pending))
+            self.auto_reached_pending = None
         self._auto_run_from(seq + 1)
 
     def _on_mission_changed(self) -> None:
@@ -493,6 +565,8 @@ class Autopilot:
     def arm(self, force: bool) -> bool:
         if self.armed:
             return True
+        if self.mode == Mode.INITIALISING:
+            return False  # the vehicle is still booting; nothing can arm it
         if not force:
             failure = self.prearm_failure()
             if failure is not None:
@@ -511,6 +585,8 @@ class Autopilot:
     def step(self, now_s: float) -> ControlTarget:
         """Run the mode logic and telemetry for time ``now_s``; return the hull demand."""
         self.now_s = now_s
+        if self.mode == Mode.INITIALISING and now_s >= BOOT_INIT_S - 1e-9:
+            self._finish_boot()
         target = self._run_mode(now_s)
         self.mission.update(now_s)
         self._send_streams(now_s)
@@ -519,7 +595,7 @@ class Autopilot:
     def _run_mode(self, now_s: float) -> ControlTarget:
         mode = self.mode
         nav = self.nav
-        if mode == Mode.HOLD:
+        if mode in (Mode.HOLD, Mode.INITIALISING):
             return STOP
         if mode in (Mode.MANUAL, Mode.ACRO, Mode.STEERING, Mode.SIMPLE):
             return _MANUAL_IDLE
@@ -551,7 +627,7 @@ class Autopilot:
             return self._loiter_target(x, y)
         if mode == Mode.AUTO and self.auto_hold_until_s is not None and \
                 now_s >= self.auto_hold_until_s:
-            self._auto_run_from(self.mission.current_seq + 1)
+            self._auto_hold_done()
         return STOP
 
     def _run_mode_after_reach(self, now_s: float) -> ControlTarget:
@@ -605,17 +681,27 @@ class Autopilot:
     def _send_streams(self, now_s: float) -> None:
         cache = self._tick_cache
         cache.clear()
+        booting = self.mode == Mode.INITIALISING
         for link, state in self.links.items():
             for msg_id in state.streams.due(now_s):
+                if booting and msg_id != HEARTBEAT:
+                    continue  # while INITIALISING ArduRover streams only its heartbeat
                 if msg_id == AIS_VESSEL:
-                    msg = state.ais.next_message(self.ais, now_s)
+                    msg = self.ais_sender.next_message(self.ais, now_s)
+                elif msg_id in cache:
+                    msg = cache[msg_id]
                 else:
-                    if msg_id in cache:
-                        msg = cache[msg_id]
-                    else:
-                        msg = cache[msg_id] = telemetry.build(self, msg_id)
+                    msg = cache[msg_id] = self.build(msg_id)
                 if msg is not None:
                     self.outbox.append(Outgoing(link, msg))
+
+    def build(self, msg_id: int) -> Any | None:
+        """telemetry.build, but a state that cannot be expressed skips the message."""
+        try:
+            return telemetry.build(self, msg_id)
+        except BUILD_ERRORS:
+            self.counters.build_failed += 1
+            return None
 
     def request_data_stream(self, link: int, stream_id: int, rate_hz: int, start: int) -> None:
         state = self.links.get(link)

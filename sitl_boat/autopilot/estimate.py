@@ -4,7 +4,13 @@ The autopilot never sees the world's true state, only GPS fixes and the compass,
 navigation carry the same noise and delays a real vehicle's would. Between GPS fixes the position
 is dead-reckoned with the last GPS velocity. The estimate becomes "good" (EKF_POS_HORIZ_ABS)
 only after the GPS has held a 3-D fix for ``settle_s`` of simulated time, which is what makes
-ArduRover refuse GUIDED and arming for the first seconds after boot.
+ArduRover refuse GUIDED and arming for the first tens of seconds after boot.
+
+EKF_STATUS_REPORT flags follow the phases an ArduRover 4.7 SITL boat reports (read from a real
+tlog): 1024 (EKF not yet initialised) for the first ~4.4 s, 0 (initialised, not aligned), 167
+(attitude, horizontal and vertical velocity, vertical position, constant-position mode) once
+aligned (~5.9 s) and all the while the GPS fix settles, then 831 (adds relative and absolute
+horizontal position and their predictions, drops constant-position mode) when it is good.
 """
 
 from __future__ import annotations
@@ -26,13 +32,29 @@ EKF_CONST_POS_MODE = 128
 EKF_PRED_POS_HORIZ_REL = 256
 EKF_PRED_POS_HORIZ_ABS = 512
 
+EKF_UNINITIALIZED = 1024
+
 GPS_GAIN = 0.4
 """Weight of a new GPS fix against the dead-reckoned position."""
 
-FLAGS_NO_GPS = EKF_ATTITUDE | EKF_VELOCITY_VERT | EKF_POS_VERT_ABS | EKF_CONST_POS_MODE
+DEFAULT_EKF_SETTLE_S = 15.0
+"""Seconds of 3-D fix before the estimate is good. With the 10 s GPS lock this makes 25 s from
+boot to armable; ArduRover's SITL takes ~42 s (fix at ~10 s, "is using GPS" at ~42 s)."""
+
+EKF_INIT_S = 4.4
+"""Boot time at which the real EKF3 reports "initialised" (flags 1024 -> 0)."""
+EKF_ALIGN_S = 5.9
+"""Boot time of the real EKF3's tilt and yaw alignment (flags 0 -> 167)."""
+
+FLAGS_UNINITIALISED = EKF_UNINITIALIZED
+FLAGS_INITIALISED = 0
+FLAGS_ALIGNED = (EKF_ATTITUDE | EKF_VELOCITY_HORIZ | EKF_VELOCITY_VERT | EKF_POS_VERT_ABS
+                 | EKF_CONST_POS_MODE)
+"""167: what ArduRover reports from alignment until it uses the GPS, fix or no fix."""
 FLAGS_GOOD = (EKF_ATTITUDE | EKF_VELOCITY_HORIZ | EKF_VELOCITY_VERT | EKF_POS_HORIZ_REL
               | EKF_POS_HORIZ_ABS | EKF_POS_VERT_ABS | EKF_PRED_POS_HORIZ_REL
               | EKF_PRED_POS_HORIZ_ABS)
+"""831"""
 
 
 class GpsSample(Protocol):
@@ -66,9 +88,10 @@ class Location:
 class Estimator:
     """Position, velocity and heading estimate built from GPS and compass samples."""
 
-    def __init__(self, frame: LocalFrame, settle_s: float = 3.0) -> None:
+    def __init__(self, frame: LocalFrame, settle_s: float = DEFAULT_EKF_SETTLE_S) -> None:
         self.frame = frame
         self.settle_s = settle_s
+        self.now_s = 0.0
         self.gps: GpsSample | None = None
         self._gps_time_s = 0.0
         self._fix_since_s: float | None = None
@@ -115,6 +138,7 @@ class Estimator:
 
     def predict(self, now_s: float) -> None:
         """Dead-reckon from the last fix to ``now_s``."""
+        self.now_s = now_s
         if self.gps is None or self.gps.fix_type < 3:
             return
         dt = now_s - self._gps_time_s
@@ -135,7 +159,14 @@ class Estimator:
 
     @property
     def ekf_flags(self) -> int:
-        return FLAGS_GOOD if self.position_ok else FLAGS_NO_GPS
+        """EKF_STATUS_REPORT.flags for the current boot phase (see the module docstring)."""
+        if self.position_ok:
+            return FLAGS_GOOD
+        if self.have_fix or self.now_s >= EKF_ALIGN_S:
+            return FLAGS_ALIGNED
+        if self.now_s >= EKF_INIT_S:
+            return FLAGS_INITIALISED
+        return FLAGS_UNINITIALISED
 
     def location(self) -> Location:
         """The current estimate as a geodetic point (height from the GPS)."""

@@ -41,8 +41,13 @@ AUTOPILOT_MODES = frozenset({
     Mode.GUIDED,
 })
 
-# Mode::has_manual_input(): sets MAV_MODE_FLAG_MANUAL_INPUT_ENABLED.
-MANUAL_INPUT_MODES = frozenset({Mode.MANUAL, Mode.ACRO, Mode.STEERING, Mode.SIMPLE})
+# Mode::has_manual_input(): sets MAV_MODE_FLAG_MANUAL_INPUT_ENABLED. INITIALISING is in it
+# because the real vehicle's boot heartbeats carry base_mode 65 (custom mode + manual input).
+MANUAL_INPUT_MODES = frozenset({Mode.MANUAL, Mode.ACRO, Mode.STEERING, Mode.SIMPLE,
+                                Mode.INITIALISING})
+
+# Mode::attitude_stabilized() is false for these: no rate / attitude bits in SYS_STATUS.
+UNSTABILISED_MODES = frozenset({Mode.MANUAL, Mode.HOLD, Mode.INITIALISING})
 
 # Mode::requires_position(): entering these needs a good EKF position estimate.
 POSITION_MODES = frozenset({

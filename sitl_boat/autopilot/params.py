@@ -1,8 +1,10 @@
 """The autopilot's parameter table and the values behind PARAM_VALUE.
 
-Values are stored as float32 because that is what PARAM_VALUE carries; integer parameters are
-rounded and clamped to their MAVLink type's range on write, as ArduPilot's AP_Param does, so a
-ground station reads back exactly what the vehicle will use.
+Values are stored as float32 because that is what PARAM_VALUE carries. An integer parameter
+set from a float is converted as AP_Param::set_float does: 0.01 is added (subtracted for a
+negative value) in float32, the result constrained to the type's range and then truncated
+toward zero, so 4.6 becomes 4, 4.995 becomes 5 and -2.7 becomes -2; a ground station reads
+back exactly what the vehicle will use.
 """
 
 from __future__ import annotations
@@ -57,6 +59,18 @@ def _f32(value: float) -> float:
     return struct.unpack("<f", struct.pack("<f", value))[0]
 
 
+ROUNDING_ADDITION = _f32(0.01)
+
+
+def ap_param_to_int(value: float, lo: int, hi: int) -> int:
+    """AP_Param::set_float for an integer type: v = value +- 0.01 (float32), constrained to
+    [lo, hi], then the C float-to-int conversion, which truncates toward zero."""
+    v = _f32(value)
+    v = _f32(v + (ROUNDING_ADDITION if v >= 0 else -ROUNDING_ADDITION))
+    v = min(max(v, float(lo)), float(hi))
+    return int(v)
+
+
 def autopilot_param_specs() -> list[ParamSpec]:
     """ArduRover parameters this simulator honours (defaults are the firmware's)."""
     specs = [
@@ -69,7 +83,10 @@ def autopilot_param_specs() -> list[ParamSpec]:
         ParamSpec("LOIT_RADIUS", ParamType.REAL32, 2.0, minimum=0, doc="m"),
         ParamSpec("LOIT_SPEED_GAIN", ParamType.REAL32, 0.5, minimum=0, doc="m/s per m"),
         ParamSpec("LOIT_TYPE", ParamType.INT8, 0, doc="0 forward or reverse, 1 forward only"),
-        ParamSpec("MIS_DONE_BEHAVE", ParamType.INT8, 0, doc="0 HOLD, 1 LOITER after a mission"),
+        # Rover::init_ardupilot sets the default to 1 (loiter) on boats; the real boat reads 1
+        ParamSpec("MIS_DONE_BEHAVE", ParamType.INT8, 1, minimum=0, maximum=3,
+                  doc="after the last mission item, staying in AUTO: 0 stop, 1 loiter; "
+                      "2 switch to ACRO, 3 to MANUAL"),
         ParamSpec("RTL_SPEED", ParamType.REAL32, 0.0, minimum=0, doc="m/s, 0 = WP_SPEED"),
         ParamSpec("SYSID_MYGCS", ParamType.INT16, 255),
         ParamSpec("SYSID_THISMAV", ParamType.INT16, 1, read_only=True),
@@ -130,11 +147,11 @@ class ParamStore:
 
     @staticmethod
     def _coerce(spec: ParamSpec, value: float) -> float:
-        value = min(max(float(value), spec.minimum), spec.maximum)
         if spec.ptype in _INT_RANGE:
             lo, hi = _INT_RANGE[spec.ptype]
-            return float(min(max(round(value), lo), hi))
-        return _f32(value)
+            as_int = ap_param_to_int(value, lo, hi)
+            return float(min(max(as_int, spec.minimum), spec.maximum))
+        return _f32(min(max(float(value), spec.minimum), spec.maximum))
 
     def set(self, name: str, value: float, *, force: bool = False) -> bool:
         """Set a value (rounded/clamped); False when unknown, read-only (unless forced) or NaN."""

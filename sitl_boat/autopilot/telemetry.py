@@ -13,7 +13,13 @@ from typing import TYPE_CHECKING, Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from sitl_boat.autopilot.modes import AUTOPILOT_MODES, MANUAL_INPUT_MODES, Mode
+from sitl_boat.autopilot.estimate import EKF_INIT_S
+from sitl_boat.autopilot.modes import (
+    AUTOPILOT_MODES,
+    MANUAL_INPUT_MODES,
+    UNSTABILISED_MODES,
+    Mode,
+)
 from sitl_boat.autopilot.navigation import wrap_pi
 from sitl_boat.autopilot.streams import (
     AIS_VESSEL,
@@ -21,6 +27,7 @@ from sitl_boat.autopilot.streams import (
     AUTOPILOT_VERSION,
     EKF_STATUS_REPORT,
     GLOBAL_POSITION_INT,
+    GPS_GLOBAL_ORIGIN,
     GPS_RAW_INT,
     HEARTBEAT,
     HOME_POSITION,
@@ -44,6 +51,7 @@ FIRMWARE_NAME = "ArduRover V4.7.0-dev (sitl_boat)"
 
 MAV_TYPE_SURFACE_BOAT = 11
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
+MAV_STATE_CALIBRATING = 2
 MAV_STATE_STANDBY = 3
 MAV_STATE_ACTIVE = 4
 
@@ -54,13 +62,30 @@ FLAG_MANUAL_INPUT_ENABLED = 64
 FLAG_SAFETY_ARMED = 128
 
 # MAV_SYS_STATUS_SENSOR
-S_GYRO, S_ACCEL, S_MAG, S_GPS = 1, 2, 4, 32
+S_GYRO, S_ACCEL, S_MAG, S_BARO, S_GPS = 1, 2, 4, 8, 32
+S_LASER_POSITION = 256
 S_RATE_CONTROL, S_ATTITUDE_STAB, S_YAW_POSITION = 1024, 2048, 4096
-S_XY_POSITION_CONTROL, S_MOTOR_OUTPUTS = 16384, 32768
-S_AHRS, S_BATTERY, S_PREARM = 0x200000, 0x2000000, 0x10000000
-S_GEOFENCE = 0x100000
-"""Not present, but ArduPilot reports the fence healthy whenever it is not breached."""
+S_XY_POSITION_CONTROL, S_MOTOR_OUTPUTS, S_RC_RECEIVER = 16384, 32768, 65536
+S_GEOFENCE, S_AHRS, S_LOGGING = 0x100000, 0x200000, 0x1000000
+S_BATTERY, S_PREARM = 0x2000000, 0x10000000
 ROVER_MODE_SENSORS = S_RATE_CONTROL | S_ATTITUDE_STAB | S_YAW_POSITION | S_XY_POSITION_CONTROL
+
+# The bit sets an ArduRover 4.7 SITL boat reports (real tlog), before the GPS is detected and
+# with the mode-dependent bits clear. Motor outputs are present, enabled and healthy whether
+# armed or not; the fence is present and healthy but not enabled; logging is enabled only
+# while armed; the health word carries LASER_POSITION although no proximity sensor is present.
+SYS_PRESENT = (S_GYRO | S_ACCEL | S_MAG | S_BARO | ROVER_MODE_SENSORS | S_MOTOR_OUTPUTS
+               | S_RC_RECEIVER | S_GEOFENCE | S_AHRS | S_LOGGING | S_BATTERY | S_PREARM)
+"""322034703"""
+SYS_ENABLED = (S_GYRO | S_ACCEL | S_MAG | S_BARO | S_MOTOR_OUTPUTS | S_RC_RECEIVER
+               | S_BATTERY | S_PREARM)
+"""302088207"""
+SYS_HEALTH = (S_GYRO | S_ACCEL | S_MAG | S_BARO | S_LASER_POSITION | S_MOTOR_OUTPUTS
+              | S_RC_RECEIVER | S_GEOFENCE | S_LOGGING | S_BATTERY)
+"""51478799"""
+AHRS_ENABLED_AFTER_S = 20.0
+"""The real vehicle flags its AHRS enabled ~20 s after boot (or here when the estimate is good,
+if that is sooner)."""
 
 # MAV_PROTOCOL_CAPABILITY bits ArduRover advertises
 CAPABILITIES = (1 | 2 | 4 | 8 | 16 | 32 | 64 | 128 | 256 | 1024 | 2048 | 4096 | 8192 | 16384
@@ -83,40 +108,53 @@ def heartbeat(ap: Autopilot) -> Any:
         base |= FLAG_GUIDED_ENABLED
     if ap.armed:
         base |= FLAG_SAFETY_ARMED
-    status = MAV_STATE_STANDBY if mode == Mode.HOLD else MAV_STATE_ACTIVE
+    if mode == Mode.INITIALISING:
+        status = MAV_STATE_CALIBRATING
+    elif mode == Mode.HOLD:
+        status = MAV_STATE_STANDBY
+    else:
+        status = MAV_STATE_ACTIVE
     return mavlink.MAVLink_heartbeat_message(
         MAV_TYPE_SURFACE_BOAT, MAV_AUTOPILOT_ARDUPILOTMEGA, base, int(mode), status, 3)
 
 
 def sys_status(ap: Autopilot) -> Any:
-    present = (S_GYRO | S_ACCEL | S_MAG | S_GPS | S_AHRS | S_BATTERY | S_PREARM
-               | S_MOTOR_OUTPUTS | ROVER_MODE_SENSORS)
-    enabled = S_GYRO | S_ACCEL | S_MAG | S_GPS | S_AHRS | S_BATTERY | S_PREARM
-    health = S_GYRO | S_ACCEL | S_MAG | S_BATTERY | S_GEOFENCE
+    """SYS_STATUS with the real vehicle's sensor words (see SYS_PRESENT) plus the bits that
+    change: GPS once the receiver has its fix (SITL's GPS is detected just before it),
+    AHRS enabled/healthy, logging while armed, the mode's control bits
+    (GCS_Rover::update_vehicle_sensor_status_flags) and the pre-arm-check health bit."""
+    est = ap.est
+    present, enabled, health = SYS_PRESENT, SYS_ENABLED, SYS_HEALTH
+    if est.have_fix:
+        present |= S_GPS
+        enabled |= S_GPS
+        health |= S_GPS
+    if est.position_ok or ap.now_s >= AHRS_ENABLED_AFTER_S:
+        enabled |= S_AHRS
+    if est.position_ok:
+        health |= S_AHRS
     if ap.armed:
-        enabled |= S_MOTOR_OUTPUTS
-        health |= S_MOTOR_OUTPUTS
-    if ap.mode not in (Mode.MANUAL, Mode.HOLD):
+        enabled |= S_LOGGING
+    if ap.mode not in UNSTABILISED_MODES:
         enabled |= S_RATE_CONTROL | S_ATTITUDE_STAB
         health |= S_RATE_CONTROL | S_ATTITUDE_STAB
     if ap.mode in AUTOPILOT_MODES:
         enabled |= S_YAW_POSITION | S_XY_POSITION_CONTROL
         health |= S_YAW_POSITION | S_XY_POSITION_CONTROL
-    if ap.est.have_fix:
-        health |= S_GPS
-    if ap.est.position_ok:
-        health |= S_AHRS
     if ap.prearm_failure() is None:
         health |= S_PREARM
     return mavlink.MAVLink_sys_status_message(
-        present, enabled, health, 100, 12600, 0, 100, 0, 0, 0, 0, 0, 0)
+        present, enabled, health, 0, 12600, 0, 100, 0, 0, 0, 0, 0, 0)
 
 
 def gps_raw_int(ap: Autopilot) -> Any:
+    """GPS_RAW_INT. Before its first fix the simulated receiver reads as ArduRover's SITL GPS
+    does before it is detected: everything 0 (fix_type NO_GPS, time_usec, satellites, cog)
+    except eph/epv 65535."""
     gps = ap.est.gps
-    if gps is None:
+    if gps is None or gps.fix_type < 3:
         return mavlink.MAVLink_gps_raw_int_message(
-            int(ap.now_s * 1e6), 0, 0, 0, 0, 65535, 65535, 0, 65535, 0)
+            0, 0, 0, 0, 0, 65535, 65535, 0, 0, 0, 0, 0, 0, 0, 0, 0)
     vel = math.hypot(gps.vel_north_mps, gps.vel_east_mps)
     fix = gps.fix_type >= 3
     cog = round(math.degrees(math.atan2(gps.vel_east_mps, gps.vel_north_mps)) * 100) % 36000
@@ -210,10 +248,17 @@ def system_time(ap: Autopilot) -> Any:
 
 
 def ekf_status_report(ap: Autopilot) -> Any:
-    good = ap.est.position_ok
-    variance = 0.05 if good else 1.0
-    return mavlink.MAVLink_ekf_status_report_message(
-        ap.est.ekf_flags, variance, variance, variance, variance, 0.0, 0.0)
+    """Flags per boot phase (Estimator.ekf_flags); variances of the order the real EKF3
+    reports in each phase (all well below 1, the level at which GCSs warn)."""
+    est = ap.est
+    if est.position_ok:
+        vel, pos, hgt, mag = 0.0025, 0.0014, 0.002, 0.0019
+    elif est.now_s >= EKF_INIT_S:
+        vel, pos, hgt, mag = 0.0, 0.0003, 0.012, 0.0
+    else:
+        vel = pos = hgt = mag = 0.0
+    return mavlink.MAVLink_ekf_status_report_message(est.ekf_flags, vel, pos, hgt, mag, 0.0,
+                                                     0.0)
 
 
 def mission_current(ap: Autopilot) -> Any:
@@ -231,15 +276,33 @@ def mission_current(ap: Autopilot) -> Any:
         mission.current_seq, max(total, 0), state, 1 if ap.mode == Mode.AUTO else 0)
 
 
+NAN = float("nan")
+
+
 def home_position(ap: Autopilot) -> Any | None:
+    """HOME_POSITION as ArduRover sends it: q all NaN; x/y/z home's NED offset from the EKF
+    origin (z = -height above it), NaN while there is no origin yet."""
     home = ap.home
     if home is None:
         return None
     origin = ap.est.origin
-    ox, oy = (origin.x_east_m, origin.y_north_m) if origin is not None else (0.0, 0.0)
+    if origin is None:
+        x = y = z = NAN
+    else:
+        x, y = home.y_north_m - origin.y_north_m, home.x_east_m - origin.x_east_m
+        z = -(home.alt_m - origin.alt_m)
     return mavlink.MAVLink_home_position_message(
         round(home.lat_deg * 1e7), round(home.lon_deg * 1e7), round(home.alt_m * 1000),
-        home.y_north_m - oy, home.x_east_m - ox, 0.0, (1.0, 0.0, 0.0, 0.0), 0.0, 0.0, 0.0,
+        x, y, z, (NAN, NAN, NAN, NAN), 0.0, 0.0, 0.0, int(ap.now_s * 1e6))
+
+
+def gps_global_origin(ap: Autopilot) -> Any | None:
+    """GPS_GLOBAL_ORIGIN (the EKF origin), or None before the EKF has one."""
+    origin = ap.est.origin
+    if origin is None:
+        return None
+    return mavlink.MAVLink_gps_global_origin_message(
+        round(origin.lat_deg * 1e7), round(origin.lon_deg * 1e7), round(origin.alt_m * 1000),
         int(ap.now_s * 1e6))
 
 
@@ -271,6 +334,7 @@ _BUILDERS: dict[int, Callable[[Autopilot], Any]] = {
     AUTOPILOT_VERSION: autopilot_version,
     EKF_STATUS_REPORT: ekf_status_report,
     HOME_POSITION: home_position,
+    GPS_GLOBAL_ORIGIN: gps_global_origin,
 }
 
 

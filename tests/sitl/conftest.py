@@ -15,6 +15,9 @@ from types import SimpleNamespace
 import pytest
 
 BIN = Path(sys.executable).parent
+FAST_BOOT = Path(__file__).with_name("fast_boot.yaml")
+"""Open water with a 1 s GPS lock and 1 s EKF settle, for tests whose subject is not the
+boot (the default boot takes 25 simulated seconds, like a real vehicle's)."""
 
 
 @dataclass
@@ -66,9 +69,9 @@ def sitl_factory() -> Iterator:
 @pytest.fixture
 def sitl_tools() -> SimpleNamespace:
     """start_sitl / stop / BIN for tests that manage their own processes."""
-    return SimpleNamespace(start_sitl=start_sitl, stop=stop, bin=BIN)
+    return SimpleNamespace(start_sitl=start_sitl, stop=stop, bin=BIN, fast_boot=FAST_BOOT)
 
 
 @pytest.fixture
 def sitl(sitl_factory) -> SitlProcess:
-    return sitl_factory("--speedup", "20")
+    return sitl_factory("--speedup", "20", "--scenario", str(FAST_BOOT))

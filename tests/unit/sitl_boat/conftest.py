@@ -1,7 +1,10 @@
 """A sans-IO harness: the real World and Autopilot stepped frame by frame, no sockets.
 
 Messages from the "ground station" are packed by a pymavlink MAVLink object (sysid 255) and
-parsed back by the vehicle's codec, so every test exercises the wire format too.
+parsed back by the vehicle's codec, and every message the autopilot emits is packed by a
+vehicle-side MAVLink object as it is collected, so every test exercises the wire format in
+both directions: a field out of its wire type's range (e.g. a negative uint16) fails the test
+that produced it instead of only crashing a real run.
 """
 
 from __future__ import annotations
@@ -15,6 +18,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl_boat.autopilot import Autopilot, MavCodec, Mode
+from sitl_boat.autopilot.core import BOOT_INIT_S
 from sitl_boat.scenario import Scenario, SensorParams, default_scenario
 from sitl_boat.sim import Stepper
 from sitl_boat.world import World
@@ -30,13 +34,14 @@ class Harness:
     def __init__(self, params: dict[str, float] | None = None,
                  scenario: Scenario | None = None, ekf_settle_s: float = 1.0) -> None:
         sc = scenario or dataclasses.replace(
-            default_scenario(), sensors=SensorParams(gps_lock_time_s=1.0, gps_rate_hz=5.0))
+            default_scenario(), sensors=SensorParams(gps_lock_time_s=1.5, gps_rate_hz=5.0))
         self.scenario = sc
         self.world = World(sc, seed=1)
         self.ap = Autopilot(sc.frame, param_overrides=params or {}, ekf_settle_s=ekf_settle_s,
                             epoch_unix_s=1_700_000_000.0)
         self.stepper = Stepper(self.world, self.ap, 0.02)
         self.gcs = mavlink.MAVLink(None, srcSystem=GCS_SYSID, srcComponent=GCS_COMPID)
+        self.vehicle = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
         self.codec = MavCodec()
         self.ap.add_link(LINK)
         self.out: list[tuple[int | None, Any]] = []
@@ -82,7 +87,13 @@ class Harness:
 
     # -- time -------------------------------------------------------------------------------
     def _collect(self, out: list[Any]) -> None:
-        self.out.extend((o.link, o.msg) for o in out)
+        for o in out:
+            try:
+                o.msg.pack(self.vehicle)
+            except Exception as exc:  # the real run would have to drop this message
+                raise AssertionError(f"the autopilot emitted an unpackable {o.msg}: "
+                                     f"{exc!r}") from exc
+            self.out.append((o.link, o.msg))
 
     def run(self, seconds: float) -> None:
         for _ in range(round(seconds / self.stepper.dt_s)):
@@ -96,9 +107,16 @@ class Harness:
                 return self.now
         raise AssertionError(f"condition not met within {timeout_s} s of simulated time")
 
+    def past_init(self) -> Harness:
+        """Run through INITIALISING into the boot mode (the first simulated second)."""
+        if self.ap.mode == Mode.INITIALISING:
+            self.run_until(lambda: self.ap.mode != Mode.INITIALISING, BOOT_INIT_S + 1.0)
+        return self
+
     def boot(self) -> Harness:
-        """Run until the position estimate is good (GPS lock + EKF settle)."""
-        self.run_until(lambda: self.ap.est.position_ok, 30.0)
+        """Run until booted and the position estimate is good (GPS lock + EKF settle)."""
+        self.run_until(lambda: self.ap.est.position_ok and self.ap.mode != Mode.INITIALISING,
+                       60.0)
         self.run(0.1)
         return self
 

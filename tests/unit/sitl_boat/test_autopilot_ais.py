@@ -94,3 +94,42 @@ def test_units_follow_ap_ais_quantisation() -> None:
     assert info.vessel_type == 37
     slow = vessel_info(type("R", (_Report,), {"turn_rate_radps": math.radians(0.5)})(), 0.0)
     assert 0 < slow.turn_rate_cdegps < 60
+
+
+def test_send_state_is_shared_by_all_links_as_in_ap_ais(traffic_harness) -> None:
+    """AP_AIS keeps one send index and one last-send time per vessel for every link: a
+    vessel sent on one link is not due on the other until it changes (or 30 s pass)."""
+    h = traffic_harness.boot()
+    h.ap.add_link(2)
+    for link in (1, 2):
+        h.send(h.gcs.param_set_encode(1, 1, f"SR{h.ap.links[link].channel}_ADSB".encode(),
+                                      5, 4), link=link)
+    h.clear()
+    h.run(40.0)
+    per_link = {lk: Counter(m.MMSI for k, m in h.out if k == lk and
+                            m.get_type() == "AIS_VESSEL") for lk in (1, 2)}
+    total = per_link[1] + per_link[2]
+    assert set(total) == {235000001, 235000002, 235000003}
+    # each report goes out once in total, not once per link
+    assert all(3 <= n <= 6 for n in total.values()), per_link
+    assert sum(per_link[1].values()) > 0 and sum(per_link[2].values()) > 0
+
+
+def test_list_slots_keep_first_heard_order_and_reuse_freed_slots() -> None:
+    from types import SimpleNamespace
+
+    from sitl_boat.autopilot.ais import AisSender, AisTable
+
+    def report(mmsi: int) -> SimpleNamespace:
+        return SimpleNamespace(mmsi=mmsi, lat_deg=50.0, lon_deg=-1.0, sog_mps=1.0,
+                               cog_rad=0.0, heading_rad=0.0, length_m=10, beam_m=4)
+
+    table = AisTable()
+    table.ingest([report(300), report(100), report(200)], 0.0)
+    assert [v.mmsi for v in table.slots if v] == [300, 100, 200]  # not sorted by MMSI
+    sender = AisSender()
+    assert [sender.next_message(table, 1.0).MMSI for _ in range(3)] == [300, 100, 200]
+    assert sender.next_message(table, 2.0) is None  # nothing changed, 30 s not passed
+    table.ingest([report(100)], 601.0)  # 300 and 200 time out, 100 is heard again
+    table.ingest([report(400)], 602.0)
+    assert [v.mmsi if v else None for v in table.slots] == [400, 100, None]

@@ -186,3 +186,15 @@ def test_do_change_speed_fails_under_heading_control(harness) -> None:
     assert h.ap.nav.submode == "heading"
     assert h.command(178, 1, 1.0) == 4
     assert h.ap.mode == Mode.GUIDED
+
+
+def test_acc_ignore_text_wording_and_severity_match_rover(harness) -> None:
+    """GCS_MAVLINK_Rover::send_acc_ignore_must_be_set_message: MAV_SEVERITY_INFO (6),
+    "Ignoring %s; set ACC_IGNORE in mask" with the message name."""
+    h = harness.ready_guided()
+    h.clear()
+    h.send(h.gcs.set_position_target_global_int_encode(0, 1, 1, 6, 0b110000000111, 0, 0, 0,
+                                                       1, 0, 0, 0, 0, 0, 0, 0))
+    texts = h.msgs("STATUSTEXT")
+    assert h.texts() == ["Ignoring SET_POSITION_TARGET_GLOBAL_INT; set ACC_IGNORE in mask"]
+    assert {m.severity for m in texts} == {6}

@@ -74,18 +74,66 @@ def test_fence_and_rally_lists_are_empty(harness) -> None:
     assert h.msgs("MISSION_ACK")[-1].type == 3
 
 
-def test_auto_drives_the_mission_and_holds_at_the_end(harness) -> None:
-    h = harness.boot()
+def test_auto_drives_the_mission_and_stays_in_auto_at_the_end(make_harness) -> None:
+    h = make_harness(params={"MIS_DONE_BEHAVE": 0}).boot()
     _upload(h, [(0, 30), (30, 30)])
     assert h.arm() == 0
     assert h.set_mode(Mode.AUTO) == 0
     h.run_until(lambda: "Mission Complete" in h.texts(), 200.0)
     reached = [m.seq for m in h.msgs("MISSION_ITEM_REACHED")]
     assert reached == [1, 2]
+    assert "Reached waypoint #1" in h.texts() and "Reached waypoint #2" in h.texts()
     assert 2 in [m.seq for m in h.msgs("MISSION_CURRENT")]
-    assert h.ap.mode == Mode.HOLD
+    # ModeAuto::exit_mission with MIS_DONE_BEHAVE 0 stops *within* AUTO
+    assert h.ap.mode == Mode.AUTO and h.ap.nav.submode == "stop"
+    h.clear()
+    h.run(1.1)
+    assert h.msgs("HEARTBEAT")[-1].custom_mode == 10
+    assert h.msgs("MISSION_CURRENT")[-1].mission_state == 5  # COMPLETE
     s = h.world.state
     assert abs(s.x_east_m - 30) < 5 and abs(s.y_north_m - 30) < 5
+
+
+@pytest.mark.parametrize(("behave", "mode", "submode"), [
+    (1, Mode.AUTO, "loiter"), (2, Mode.ACRO, "stop"), (3, Mode.MANUAL, "stop")])
+def test_mis_done_behave(make_harness, behave: int, mode: Mode, submode: str) -> None:
+    h = make_harness(params={"MIS_DONE_BEHAVE": behave}).boot()
+    _upload(h, [(0, 20)])
+    assert h.arm() == 0 and h.set_mode(Mode.AUTO) == 0
+    h.run_until(lambda: "Mission Complete" in h.texts(), 100.0)
+    assert (h.ap.mode, h.ap.nav.submode) == (mode, submode)
+
+
+def test_boat_default_mis_done_behave_is_loiter(harness) -> None:
+    assert harness.ap.params.get("MIS_DONE_BEHAVE") == 1
+
+
+def test_rtl_item_reports_reached_without_waypoint_text(harness) -> None:
+    h = harness.boot()
+    rtl = h.gcs.mission_item_int_encode(1, 1, 0, 0, 20, 0, 1, 0, 0, 0, 0, 0, 0, 0)
+    _upload(h, [(0, 20)], extra=[rtl])
+    assert h.arm() == 0 and h.set_mode(Mode.AUTO) == 0
+    h.run_until(lambda: "Mission Complete" in h.texts(), 150.0)
+    assert [m.seq for m in h.msgs("MISSION_ITEM_REACHED")] == [1, 2]
+    waypoint_texts = [t for t in h.texts() if t.startswith("Reached waypoint")]
+    assert waypoint_texts == ["Reached waypoint #1"]  # none for the RTL item (seq 2)
+
+
+def test_waypoint_hold_text_and_reached_after_the_hold(harness) -> None:
+    h = harness.boot()
+    frame = h.scenario.frame
+    lat, lon = frame.lat_lon(0, 15)
+    held = h.gcs.mission_item_int_encode(1, 1, 0, 6, 16, 0, 1, 4, 0, 0, 0, round(lat * 1e7),
+                                         round(lon * 1e7), 0)
+    _upload(h, [], extra=[held])
+    assert h.arm() == 0 and h.set_mode(Mode.AUTO) == 0
+    h.run_until(lambda: "Reached waypoint #1. Loiter for 4 seconds" in h.texts(), 100.0)
+    assert not h.msgs("MISSION_ITEM_REACHED")
+    h.run(3.0)
+    assert not h.msgs("MISSION_ITEM_REACHED")
+    h.run(1.5)
+    assert [m.seq for m in h.msgs("MISSION_ITEM_REACHED")] == [1]
+    assert "Mission Complete" in h.texts()
 
 
 def test_mission_set_current_replies_mission_current(harness) -> None:

@@ -16,8 +16,7 @@ def test_boot_heartbeat_is_a_disarmed_boat_in_manual(harness) -> None:
 
 
 def test_guided_before_position_estimate_is_failed(harness) -> None:
-    h = harness
-    h.run(0.5)
+    h = harness.past_init()
     assert not h.ap.est.position_ok
     assert h.set_mode(Mode.GUIDED) == 4
     assert "Flight mode change failed" in h.texts()
@@ -26,8 +25,7 @@ def test_guided_before_position_estimate_is_failed(harness) -> None:
 
 
 def test_arming_needs_gps_and_position_unless_forced(harness) -> None:
-    h = harness
-    h.run(0.2)
+    h = harness.past_init()
     assert h.arm() == 4
     assert "PreArm: GPS 1: Bad fix" in h.texts()
     sys_status = h.msgs("SYS_STATUS")

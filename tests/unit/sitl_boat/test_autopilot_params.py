@@ -51,10 +51,15 @@ def test_set_stores_float32_and_echoes_to_all_links(harness) -> None:
     assert [link for link, m in h.out if m.get_type() == "PARAM_VALUE"] == [None]
 
 
-def test_integer_params_round_and_clamp(harness) -> None:
+def test_integer_params_convert_like_ap_param_set_float_and_clamp(harness) -> None:
+    """AP_Param::set_float adds 0.01 (-0.01 below zero) and truncates toward zero."""
     h = harness
     h.send(h.gcs.param_set_encode(1, 1, b"SR0_POSITION", 4.6, 4))
+    assert h.ap.params.get("SR0_POSITION") == 4.0
+    h.send(h.gcs.param_set_encode(1, 1, b"SR0_POSITION", 4.995, 4))
     assert h.ap.params.get("SR0_POSITION") == 5.0
+    h.send(h.gcs.param_set_encode(1, 1, b"INITIAL_MODE", -2.7, 2))
+    assert h.ap.params.get("INITIAL_MODE") == -2.0
     h.send(h.gcs.param_set_encode(1, 1, b"SR0_POSITION", 900, 4))
     assert h.ap.params.get("SR0_POSITION") == 50.0
 
@@ -72,7 +77,7 @@ def test_read_only_and_unknown_and_nan(harness) -> None:
 
 
 def test_stream_rate_param_changes_the_stream(harness) -> None:
-    h = harness
+    h = harness.past_init()
     h.send(h.gcs.param_set_encode(1, 1, b"SR0_POSITION", 5, 4))
     h.clear()
     h.run(2.0)
@@ -87,3 +92,19 @@ def test_scenario_overrides_are_validated_by_name() -> None:
         Autopilot(frame, param_overrides={"WP_SPEEED": 5.0}, params_source="x.yaml: params")
     with pytest.raises(ParamError, match="GUID_TIMEOUT"):
         Autopilot(frame, param_overrides={"GUID_TIMEOUT": -1.0})
+
+
+def test_param_value_index_is_65535_for_reads_by_name_and_sets(harness) -> None:
+    """GCS_Param.cpp echoes the request's index: a read by name (-1) and every PARAM_SET
+    reply carry 65535, as the real ArduRover log shows; a read by index carries the index."""
+    h = harness
+    index = h.ap.params.index("WP_SPEED")
+    h.send(h.gcs.param_request_read_encode(1, 1, b"WP_SPEED", -1))
+    assert h.msgs("PARAM_VALUE")[-1].param_index == 65535
+    h.send(h.gcs.param_request_read_encode(1, 1, b"", index))
+    by_index = h.msgs("PARAM_VALUE")[-1]
+    assert (by_index.param_id, by_index.param_index) == ("WP_SPEED", index)
+    h.send(h.gcs.param_set_encode(1, 1, b"WP_SPEED", 3.0, 9))
+    assert h.msgs("PARAM_VALUE")[-1].param_index == 65535
+    h.send(h.gcs.param_set_encode(1, 1, b"FRAME_CLASS", 1, 2))  # read-only: old value back
+    assert h.msgs("PARAM_VALUE")[-1].param_index == 65535

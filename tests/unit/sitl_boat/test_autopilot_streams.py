@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
+
+from sitl_boat.scenario import SensorParams, default_scenario
 
 
 def _rates(h, seconds: float, link: int = 1) -> Counter:
@@ -69,12 +72,24 @@ def test_time_boot_ms_and_system_time_follow_simulated_time(harness) -> None:
     assert abs(st.time_unix_usec / 1e6 - (1_700_000_000 + st.time_boot_ms / 1000.0)) < 0.05
 
 
-def test_ekf_flags_show_horizontal_position_only_after_lock(harness) -> None:
-    h = harness
-    h.run(0.5)
-    assert not h.msgs("EKF_STATUS_REPORT")[-1].flags & 16
-    h.boot()
+def test_ekf_flags_follow_the_real_boot_phases(make_harness) -> None:
+    """1024 (uninitialised) -> 0 (initialised) -> 167 (aligned, GPS or not) -> 831 (good),
+    the sequence a real ArduRover boat reports."""
+    sc = dataclasses.replace(default_scenario(), sensors=SensorParams(gps_lock_time_s=8.0))
+    h = make_harness(scenario=sc, ekf_settle_s=3.0)
+    seen: list[tuple[float, int]] = []
+    while h.now < 12.5:
+        h.run(0.5)
+        seen.append((h.now, h.msgs("EKF_STATUS_REPORT")[-1].flags) if
+                    h.msgs("EKF_STATUS_REPORT") else (h.now, -1))
+    phases = [flags for _, flags in seen if flags != -1]
+    assert [f for i, f in enumerate(phases) if i == 0 or phases[i - 1] != f] == \
+        [1024, 0, 167, 831]
+    assert dict(seen)[7.5] == 167  # aligned but no GPS yet
+    assert dict(seen)[10.0] == 167  # GPS fix, not settled
+    assert dict(seen)[12.5] == 831
+    h = make_harness().boot()
     h.run(1.1)
-    assert h.msgs("EKF_STATUS_REPORT")[-1].flags & 16
+    assert h.msgs("EKF_STATUS_REPORT")[-1].flags == 831
     gps = h.msgs("GPS_RAW_INT")[-1]
     assert gps.fix_type == 3 and gps.satellites_visible > 5

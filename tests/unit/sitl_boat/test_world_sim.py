@@ -55,9 +55,9 @@ def test_same_seed_same_run_and_other_seed_differs() -> None:
 
 def test_gps_has_no_fix_until_lock_then_a_noisy_3d_fix() -> None:
     w = World(noisy_scenario())
-    run(w, 1.0)
+    run(w, 9.5)  # the default lock takes 10 s, like ArduRover's SITL GPS
     assert w.gps().fix_type < 3 and not w.gps().has_fix
-    run(w, 3.0)
+    run(w, 1.0)
     g = w.gps()
     assert g.fix_type == 3 and g.satellites_visible >= 6 and g.hdop < 2.0
     x, y = w.frame.to_local_xy(g.lat_deg, g.lon_deg)
@@ -69,7 +69,7 @@ def test_gps_noise_statistics_match_the_configuration() -> None:
     sc = dataclasses.replace(default_scenario(), environment=EnvironmentParams(
         gps_pos_noise_std_m=1.0, gps_pos_walk_std_mps=0.0, compass_noise_std_deg=3.0, seed=1))
     w = World(sc)
-    run(w, 4.0, ControlTarget("stop"))
+    run(w, sc.sensors.gps_lock_time_s + 1.0, ControlTarget("stop"))
     ex, eh = [], []
     for _ in range(300):
         run(w, 0.2, ControlTarget("stop"))
