@@ -9,51 +9,35 @@ import subprocess
 import time
 
 import pytest
-from pymavlink import mavutil
+from support.mavclient import connect, wait_for
 
 pytestmark = pytest.mark.sitl
-
-
-def _connect(port: int) -> mavutil.mavfile:
-    m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=255,
-                                   source_component=190, autoreconnect=False)
-    assert m.wait_heartbeat(timeout=10) is not None
-    return m
-
-
-def _wait(m: mavutil.mavfile, msg_type: str, predicate, timeout_s: float = 10.0):
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        msg = m.recv_match(type=msg_type, blocking=True, timeout=0.5)
-        if msg is not None and predicate(msg):
-            return msg
-    raise AssertionError(f"no matching {msg_type} within {timeout_s} s")
 
 
 def test_guided_timeout_then_loiter_keeps_the_process_alive(sitl) -> None:
     """The crash repro: GUIDED, arm, SET_ATTITUDE_TARGET mask 39 thrust 0.5, stop sending;
     the loiter after the guided timeout brakes (negative throttle). The process must live
     and keep streaming for 10+ simulated seconds of that loiter."""
-    m = _connect(sitl.port)
+    m = connect(sitl.port)
     m.mav.request_data_stream_send(1, 1, 0, 4, 1)
-    _wait(m, "EKF_STATUS_REPORT", lambda e: e.flags & 16, 15.0)
+    wait_for(m, lambda e: e.flags & 16, "EKF_STATUS_REPORT", 15.0)
     m.set_mode("GUIDED")
-    _wait(m, "COMMAND_ACK", lambda a: a.command == 176 and a.result == 0)
+    wait_for(m, lambda a: a.command == 176 and a.result == 0, "COMMAND_ACK")
     m.arducopter_arm()
-    _wait(m, "COMMAND_ACK", lambda a: a.command == 400 and a.result == 0)
+    wait_for(m, lambda a: a.command == 400 and a.result == 0, "COMMAND_ACK")
     yaw = math.radians(90.0)
     q = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
     end = time.monotonic() + 0.5  # 10 s of boat time at 20x, re-sent well inside 3 s
     while time.monotonic() < end:
         m.mav.set_attitude_target_send(0, 1, 1, 39, q, 0, 0, 0, 0.5)
         m.recv_match(blocking=True, timeout=0.02)
-    _wait(m, "STATUSTEXT", lambda t: "target not received" in t.text, 5.0)
-    t0 = _wait(m, "SYSTEM_TIME", lambda s: True).time_boot_ms
-    last = _wait(m, "SYSTEM_TIME", lambda s: s.time_boot_ms >= t0 + 12_000, 10.0)
+    wait_for(m, lambda t: "target not received" in t.text, "STATUSTEXT", 5.0)
+    t0 = wait_for(m, lambda s: True, "SYSTEM_TIME").time_boot_ms
+    last = wait_for(m, lambda s: s.time_boot_ms >= t0 + 12_000, "SYSTEM_TIME", 10.0)
     assert sitl.proc.poll() is None, sitl.proc.stderr.read() if sitl.proc.stderr else ""
-    hud = _wait(m, "VFR_HUD", lambda v: True)
+    hud = wait_for(m, lambda v: True, "VFR_HUD")
     assert 0 <= hud.throttle <= 100
-    assert _wait(m, "SYSTEM_TIME", lambda s: s.time_boot_ms > last.time_boot_ms)
+    assert wait_for(m, lambda s: s.time_boot_ms > last.time_boot_ms, "SYSTEM_TIME")
     assert sitl.proc.poll() is None
     m.close()
 
@@ -63,10 +47,10 @@ def test_clock_waits_for_the_first_client_even_at_speedup(sitl_factory) -> None:
     that arrives late still sees INITIALISING and the whole boot."""
     sitl = sitl_factory("--speedup", "50")
     time.sleep(1.0)  # 50 s of simulated time if the clock were running
-    m = _connect(sitl.port)
+    m = connect(sitl.port)
     first = m.messages["HEARTBEAT"]
     assert first.custom_mode == 16 and first.system_status == 2
-    st = _wait(m, "SYSTEM_TIME", lambda s: True)
+    st = wait_for(m, lambda s: True, "SYSTEM_TIME")
     assert st.time_boot_ms < 10_000
     m.close()
 
