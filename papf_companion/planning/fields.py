@@ -138,9 +138,9 @@ def predictive_forces(
     rho = np.maximum(rho_m, MIN_DISTANCE_M)
     away = (q - closest) / rho[:, None]
     f1 = (u / d_prd_m)[:, None] * away
-    side = np.where(deviation_rad >= 0.0, -0.5 * np.pi, 0.5 * np.pi)
-    ang = bisector_rad + side
-    f2 = u[:, None] * np.column_stack((np.cos(ang), np.sin(ang)))
+    # Unit vector at theta_tb - pi/2 is (sin tb, -cos tb); at theta_tb + pi/2 its negative.
+    signed_u = np.where(deviation_rad >= 0.0, u, -u)
+    f2 = np.stack((signed_u * np.sin(bisector_rad), -signed_u * np.cos(bisector_rad)), axis=1)
     return f1, f2
 
 
