@@ -155,3 +155,29 @@ def test_sensitivity_rows_match_the_doc() -> None:
         assert row["table1_reached"]
         assert row["crescent_reached"] is (d_prd >= 60.0)
         assert row["reachability_reached"] == (11 if d_prd >= 50.0 else 10)
+
+
+def test_cli_plan_with_several_goals_aggregates_the_metrics(tmp_path: Path) -> None:
+    root = Path(__file__).resolve().parents[3]
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "papf_companion.cli",
+            "plan",
+            str(root / "config/scenarios/reachability.yaml"),
+            "--variant",
+            "tapf",
+            "--out",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 1  # not every goal reached
+    doc = json.loads((tmp_path / "run.json").read_text())
+    assert set(doc) >= METRIC_KEYS and len(doc["runs"]) == 11
+    assert doc["reached"] is False and doc["reason"] == "6 of 11 goals reached"
+    assert doc["steps"] == sum(r["metrics"]["steps"] for r in doc["runs"])
+    assert doc["min_clearance_m"] == min(r["metrics"]["min_clearance_m"] for r in doc["runs"])
