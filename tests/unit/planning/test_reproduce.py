@@ -27,6 +27,19 @@ METRIC_KEYS = {
 EXTRA_KEYS = {"reason", "mean_speed_mps", "max_turn_deg_per_step_after_10s"}
 
 
+ROOT = Path(__file__).resolve().parents[3]
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    """`papf-companion ARGS` in a child process, as a user runs it."""
+    return subprocess.run(
+        [sys.executable, "-m", "papf_companion.cli", *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
 @pytest.fixture(scope="module")
 def results(tmp_path_factory) -> dict:
     out = tmp_path_factory.mktemp("reproduce")
@@ -107,22 +120,13 @@ def test_reachability_tapf_some_papf_all(results: dict) -> None:
 
 
 def test_cli_plan_writes_run_json_and_png(tmp_path: Path) -> None:
-    root = Path(__file__).resolve().parents[3]
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "papf_companion.cli",
-            "plan",
-            str(root / "config/scenarios/table1.yaml"),
-            "--variant",
-            "al",
-            "--out",
-            str(tmp_path),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
+    proc = run_cli(
+        "plan",
+        str(ROOT / "config/scenarios/table1.yaml"),
+        "--variant",
+        "al",
+        "--out",
+        str(tmp_path),
     )
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((tmp_path / "run.json").read_text())
@@ -134,12 +138,7 @@ def test_cli_plan_writes_run_json_and_png(tmp_path: Path) -> None:
 def test_cli_bad_scenario_exits_2_with_one_line(tmp_path: Path) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: x\nstart: {x_m: 0, y_m: 0}\ngoal: {x_m: 1, y_m: 1}\nwind: 3\n")
-    proc = subprocess.run(
-        [sys.executable, "-m", "papf_companion.cli", "plan", str(bad), "--out", str(tmp_path)],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    proc = run_cli("plan", str(bad), "--out", str(tmp_path))
     assert proc.returncode == 2
     assert "wind" in proc.stderr and "unknown key" in proc.stderr
     assert "Traceback" not in proc.stderr
@@ -158,22 +157,13 @@ def test_sensitivity_rows_match_the_doc() -> None:
 
 
 def test_cli_plan_with_several_goals_aggregates_the_metrics(tmp_path: Path) -> None:
-    root = Path(__file__).resolve().parents[3]
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "papf_companion.cli",
-            "plan",
-            str(root / "config/scenarios/reachability.yaml"),
-            "--variant",
-            "tapf",
-            "--out",
-            str(tmp_path),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=120,
+    proc = run_cli(
+        "plan",
+        str(ROOT / "config/scenarios/reachability.yaml"),
+        "--variant",
+        "tapf",
+        "--out",
+        str(tmp_path),
     )
     assert proc.returncode == 1  # not every goal reached
     doc = json.loads((tmp_path / "run.json").read_text())
