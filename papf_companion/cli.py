@@ -107,6 +107,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="also sweep the predictive range d_prd and write sensitivity.json/.md",
     )
     r.set_defaults(func=_cmd_reproduce)
+    from papf_companion import demo
+    from papf_companion.analysis import command as analysis_command
+    from papf_companion.service import command as service_command
+
+    service_command.register(sub)
+    demo.register(sub)
+    analysis_command.register(sub)
     return parser
 
 

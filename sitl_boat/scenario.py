@@ -305,6 +305,7 @@ _TOP_KEYS = {
     "start": "own-ship start", "obstacles": "static obstacles", "traffic": "AIS vessels",
     "environment": "current, wind, noise", "sensors": "GPS lock and rate",
     "boat": "BoatParams overrides", "params": "autopilot parameters", "truth": "truth log",
+    "task": "the companion's goals (read by papf-companion demo; the simulator ignores it)",
 }
 
 

@@ -75,3 +75,7 @@ params:
 truth:
   rate_hz: 2.0
   near_miss_m: 5.0
+
+task:                            # the companion's job here (papf-companion demo reads it; the
+  goals:                         # simulator ignores it): waypoints as in the service config
+    - {x_m: 0.0, y_m: 1000.0, acceptance_radius_m: 10.0}

@@ -31,3 +31,7 @@ environment:
 
 truth:
   near_miss_m: 3.0
+
+task:                            # the companion's job (papf-companion demo; ignored here)
+  goals:
+    - {x_m: 0.0, y_m: 800.0, acceptance_radius_m: 8.0}

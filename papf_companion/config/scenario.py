@@ -151,7 +151,8 @@ def _goal(path: str, item: Any, file: str, lines: dict[str, int]) -> Goal:
     return goal
 
 
-def _params(sec: Section | None, dt_s: float, variant: Variant | None) -> PlannerParams:
+def planner_params(sec: Section | None, dt_s: float, variant: Variant | None) -> PlannerParams:
+    """The `planner:` section (PLANNER_KEYS and the switches) as PlannerParams."""
     values: dict[str, Any] = {"dt_s": dt_s}
     if sec is None:
         params = PlannerParams(**values)
@@ -220,7 +221,7 @@ def load_planner_scenario(path: str | Path) -> PlannerScenario:
         if not goals:
             top.fail("goals", "is empty", "list at least one goal")
     obstacle_items = [_obstacle(p, item, file, lines) for p, item in top.items("obstacles", False)]
-    params = _params(
+    params = planner_params(
         top.section("planner", required=False),
         dt_s,
         Variant(variant_text) if variant_text else None,

@@ -6,6 +6,11 @@ is passed in and handed back explicitly, so a run is a fold over steps and is re
 Order of one step (the paper's Chart 1): attractive + repulsive forces give the ideal heading
 theta_v; the predictive force, built on theta_v, is added to give the desired heading; velocity
 adjustment picks the speed from the desired turn; the angle limit saturates the turn.
+
+Moving contacts (see `moving.py`) come as two optional obstacle sets: their footprints now,
+which get the repulsive field only (it joins theta_v), and their shaped footprints at the time
+of closest approach, which get the predictive field only. Without them a step is exactly the
+static planner's.
 """
 
 from __future__ import annotations
@@ -13,6 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
+
+import numpy as np
 
 from papf_companion.planning import fields
 from papf_companion.planning.angles import wrap_pi
@@ -25,6 +32,12 @@ from papf_companion.planning.limits import (
 )
 from papf_companion.planning.obstacles import ObstacleSet
 from papf_companion.planning.params import PlannerParams
+
+# Inside a moving footprint the repulsive field is taken at this fraction of d_o from the
+# outline, pushing out through the nearest side: strong (the force grows as 1/rho^3) yet
+# finite, where the field at the outline itself would overflow.
+INSIDE_MOVING_RHO_FRACTION = 0.1
+_NO_OBSTACLES = ObstacleSet([])
 
 
 class Status(StrEnum):
@@ -58,9 +71,19 @@ class Goal:
 
 @dataclass(frozen=True)
 class PlannerInputs:
+    """One step's inputs. `obstacles` are static; the moving sets come from `moving.py`.
+
+    `moving`: contact footprints now (hull + safety margin), repulsive field only: the
+    predictive field on where a contact is now would push us across its bow, toward where it
+    is going. `predicted`: footprints at the time of closest approach, predictive field only
+    (the paper's moving-obstacle prediction).
+    """
+
     own: OwnShip
     goal: Goal
     obstacles: ObstacleSet
+    moving: ObstacleSet | None = None
+    predicted: ObstacleSet | None = None
 
 
 @dataclass(frozen=True)
@@ -81,6 +104,10 @@ class ForceTerms:
     repulsive_2: tuple[float, float] = (0.0, 0.0)
     predictive_1: tuple[float, float] = (0.0, 0.0)
     predictive_2: tuple[float, float] = (0.0, 0.0)
+    moving_repulsive_1: tuple[float, float] = (0.0, 0.0)  # on the footprints now
+    moving_repulsive_2: tuple[float, float] = (0.0, 0.0)
+    moving_predictive_1: tuple[float, float] = (0.0, 0.0)  # on the footprints at TCPA
+    moving_predictive_2: tuple[float, float] = (0.0, 0.0)
 
     @property
     def total(self) -> tuple[float, float]:
@@ -91,6 +118,14 @@ class ForceTerms:
             self.predictive_1,
             self.predictive_2,
         )
+        moving = (
+            self.moving_repulsive_1,
+            self.moving_repulsive_2,
+            self.moving_predictive_1,
+            self.moving_predictive_2,
+        )
+        if any(t != (0.0, 0.0) for t in moving):  # else the static sum, bit for bit
+            terms += moving
         return (sum(t[0] for t in terms), sum(t[1] for t in terms))
 
 
@@ -109,6 +144,9 @@ class PlannerOutput:
     min_clearance_m: float = math.inf
     nearest_obstacle: str = ""
     forces: ForceTerms = field(default_factory=ForceTerms)
+    min_moving_clearance_m: float = math.inf  # to the nearest moving footprint (0 inside)
+    nearest_moving: str = ""
+    inside_moving: str = ""  # the footprint the vehicle is inside: it steers out, not holds
 
 
 def _hold(status: Status, reason: str, own: OwnShip, **extra: object) -> PlannerOutput:
@@ -207,6 +245,24 @@ def plan(
         "min_clearance_m": min_clearance,
         "nearest_obstacle": nearest,
     }
+    moving = inputs.moving if inputs.moving is not None else _NO_OBSTACLES
+    n_moving = len(moving)
+    inside_moving = ""
+    if n_moving:
+        m_closest, m_clearance, m_inside, _, _ = moving.query_arrays(*q)
+        if m_inside.any():
+            inside_moving = moving.names[int(m_inside.argmax())]  # the first containing q
+            where.update(
+                min_moving_clearance_m=0.0,
+                nearest_moving=inside_moving,
+                inside_moving=inside_moving,
+            )
+        else:
+            i_near = int(m_clearance.argmin())
+            where.update(
+                min_moving_clearance_m=float(m_clearance[i_near]),
+                nearest_moving=moving.names[i_near],
+            )
     if goal_distance <= goal.acceptance_radius_m:
         return _hold(Status.REACHED, "goal reached", own, **where), PlannerMemory()
 
@@ -219,6 +275,13 @@ def plan(
         )
     ideal_x = f_att[0] + rep1x + rep2x
     ideal_y = f_att[1] + rep1y + rep2y
+    mrep1x = mrep1y = mrep2x = mrep2y = 0.0
+    if n_moving:
+        mrep1x, mrep1y, mrep2x, mrep2y = _moving_repulsion(
+            q, g, moving, m_closest, m_clearance, m_inside, params
+        )
+        ideal_x = ideal_x + mrep1x + mrep2x
+        ideal_y = ideal_y + mrep1y + mrep2y
     heading_ideal = math.atan2(ideal_y, ideal_x)  # eq 4c, as atan2(Fy, Fx)
 
     # Predictive (eqs 8-10), on the ideal heading.
@@ -236,7 +299,23 @@ def plan(
         )
     total_x = ideal_x + prd1x + prd2x
     total_y = ideal_y + prd1y + prd2y
-    forces = ForceTerms(f_att, (rep1x, rep1y), (rep2x, rep2y), (prd1x, prd1y), (prd2x, prd2y))
+    mprd1x = mprd1y = mprd2x = mprd2y = 0.0
+    predicted = inputs.predicted
+    if params.predictive and predicted is not None and len(predicted):
+        mprd1x, mprd1y, mprd2x, mprd2y = _predicted_forces(q, predicted, heading_ideal, params)
+        total_x = total_x + mprd1x + mprd2x
+        total_y = total_y + mprd1y + mprd2y
+    forces = ForceTerms(
+        f_att,
+        (rep1x, rep1y),
+        (rep2x, rep2y),
+        (prd1x, prd1y),
+        (prd2x, prd2y),
+        (mrep1x, mrep1y),
+        (mrep2x, mrep2y),
+        (mprd1x, mprd1y),
+        (mprd2x, mprd2y),
+    )
     terms = {"forces": forces, "heading_ideal_enu_rad": heading_ideal}
 
     force_norm = math.hypot(total_x, total_y)
@@ -282,7 +361,9 @@ def plan(
     heading = wrap_pi(own.heading_enu_rad + turn)
     return PlannerOutput(
         Status.OK,
-        "",
+        f"inside the safety margin of contact {inside_moving!r}: steering out of it"
+        if inside_moving
+        else "",
         heading,
         speed,
         heading_ideal_enu_rad=heading_ideal,
@@ -293,3 +374,69 @@ def plan(
         **where,  # type: ignore[arg-type]
         forces=forces,
     ), memory
+
+
+def _moving_repulsion(
+    q: tuple[float, float],
+    g: tuple[float, float],
+    moving: ObstacleSet,
+    closest: np.ndarray,
+    clearance: np.ndarray,
+    inside: np.ndarray,
+    params: PlannerParams,
+) -> tuple[float, float, float, float]:
+    """Eq 2 on the moving footprints, summed; from inside one, a strong push out of it.
+
+    Inside a footprint the outline point is replaced by a virtual one behind the vehicle, at
+    `INSIDE_MOVING_RHO_FRACTION * d_o`, so F_rep1 points out through the nearest side (from
+    the centroid outward when the vehicle is on the outline itself). Holding there would leave
+    the boat in the other vessel's way.
+    """
+    if inside.any():
+        closest = closest.copy()
+        clearance = clearance.copy()
+        rho_in = INSIDE_MOVING_RHO_FRACTION * params.d_rep_m
+        for i in np.flatnonzero(inside):
+            out_x, out_y = closest[i, 0] - q[0], closest[i, 1] - q[1]
+            norm = math.hypot(out_x, out_y)
+            if norm <= fields.MIN_DISTANCE_M:
+                centroid = moving.polygons[i].centroid
+                out_x, out_y = q[0] - centroid.x, q[1] - centroid.y
+                norm = math.hypot(out_x, out_y)
+            if norm <= fields.MIN_DISTANCE_M:
+                out_x, out_y, norm = 1.0, 0.0, 1.0  # at the very centre: any way out will do
+            closest[i] = (q[0] - rho_in * out_x / norm, q[1] - rho_in * out_y / norm)
+            clearance[i] = rho_in
+    return fields.repulsive_force_sums(
+        q, closest, clearance, g, params.k_rep, params.d_rep_m, params.rep_goal_exponent
+    )
+
+
+def _predicted_forces(
+    q: tuple[float, float], predicted: ObstacleSet, heading_ideal_rad: float, params: PlannerParams
+) -> tuple[float, float, float, float]:
+    """Eqs 8-10 on the predicted footprints, summed as (F_prd1, F_prd2).
+
+    A predicted footprint round the vehicle (the contact will be where we are now) has no
+    tangents to bisect. There the potential is at its peak, K_prd, and its push goes from the
+    footprint's centroid to the vehicle, counted in F_prd1: the keep-out extension moves the
+    centroid onto the side we must not take, so the push is toward the side we must.
+    """
+    closest, clearance, inside, lo, hi = predicted.query_arrays(*q)
+    in_x = in_y = 0.0
+    if inside.any():
+        for i in np.flatnonzero(inside):
+            centroid = predicted.polygons[i].centroid
+            away_x, away_y = q[0] - centroid.x, q[1] - centroid.y
+            norm = math.hypot(away_x, away_y)
+            if norm > fields.MIN_DISTANCE_M:
+                in_x += params.k_prd * away_x / norm
+                in_y += params.k_prd * away_y / norm
+        keep = ~inside
+        if not keep.any():
+            return in_x, in_y, 0.0, 0.0
+        closest, clearance, lo, hi = closest[keep], clearance[keep], lo[keep], hi[keep]
+    f1x, f1y, f2x, f2y = fields.predictive_force_sums(
+        q, closest, clearance, lo, hi, heading_ideal_rad, params.k_prd, params.d_prd_m
+    )
+    return f1x + in_x, f1y + in_y, f2x, f2y

@@ -2,54 +2,17 @@
 
 from __future__ import annotations
 
-import os
-import signal
 import subprocess
-import sys
-import time
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
+from support.processes import BIN, SitlProcess, start_sitl, stop
 
-BIN = Path(sys.executable).parent
 FAST_BOOT = Path(__file__).with_name("fast_boot.yaml")
 """Open water with a 1 s GPS lock and 1 s EKF settle, for tests whose subject is not the
 boot (the default boot takes 25 simulated seconds, like a real vehicle's)."""
-
-
-@dataclass
-class SitlProcess:
-    proc: subprocess.Popen[str]
-    port: int
-    ready_line: str
-
-
-def start_sitl(*args: str, timeout_s: float = 15.0) -> SitlProcess:
-    """Run ``sitl-boat --listen tcp:127.0.0.1:0 ARGS`` and wait for its ready line."""
-    cmd = [str(BIN / "sitl-boat"), "--listen", "tcp:127.0.0.1:0", *args]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + timeout_s
-    assert proc.stdout is not None
-    line = proc.stdout.readline()
-    if "listening on tcp:127.0.0.1:" not in line or time.monotonic() > deadline:
-        proc.kill()
-        raise AssertionError(f"no ready line: {line!r} {proc.stderr.read() if proc.stderr else ''}")
-    port = int(line.split("tcp:127.0.0.1:")[1].split()[0])
-    return SitlProcess(proc, port, line.strip())
-
-
-def stop(proc: subprocess.Popen[str], timeout_s: float = 5.0) -> int:
-    if proc.poll() is None:
-        os.kill(proc.pid, signal.SIGTERM)
-        try:
-            return proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            os.kill(proc.pid, signal.SIGKILL)
-            return proc.wait(timeout_s)
-    return proc.returncode
 
 
 @pytest.fixture

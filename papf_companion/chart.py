@@ -1,0 +1,230 @@
+"""Static obstacles (the chart) from YAML, in the simulator's scenario `obstacles:` format.
+
+One file can drive the simulator, the service and the log analyser: `load_chart` reads the
+origin (`home:` as the simulator writes it, or `origin:`) and the `obstacles:` list, and ignores
+every other top-level section (traffic, environment, ...) since those belong to the simulator.
+Each obstacle is `{name, circle | polygon | circle_ll | polygon_ll}`; lat/lon shapes are brought
+into the local frame about the origin, circles become 64-gons (`circle_polygon`, the same
+outline the simulator uses), and every mistake is a ConfigError naming file, key path and line.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from shapely.geometry import Polygon
+from shapely.validation import explain_validity
+
+from papf_companion.config.errors import ConfigError
+from papf_companion.config.yamlio import Section, load_yaml
+from papf_companion.geodesy import LocalFrame
+from papf_companion.planning.obstacles import ObstacleSet, circle_polygon
+
+LIMIT_M = 1e6
+"""Local coordinates beyond 1000 km of the origin are a units mistake."""
+MAX_RADIUS_M = 1e4
+MAX_NAME_CHARS = 64
+SHAPE_KEYS = ("circle", "polygon", "circle_ll", "polygon_ll")
+MARGIN_QUAD_SEGMENTS = 8
+"""Round-join resolution of the safety margin: chords sag at most 0.5 % of the margin."""
+
+
+@dataclass(frozen=True)
+class Chart:
+    """Named obstacle outlines in local ENU metres about the origin."""
+
+    origin_lat_deg: float
+    origin_lon_deg: float
+    names: tuple[str, ...]
+    polygons: tuple[Polygon, ...]
+    origin_alt_m: float = 0.0
+    source: str = ""
+
+    def frame(self) -> LocalFrame:
+        """The local frame the polygons are expressed in."""
+        return LocalFrame(self.origin_lat_deg, self.origin_lon_deg, self.origin_alt_m)
+
+    def obstacle_set(self, margin_m: float = 0.0) -> ObstacleSet:
+        """The outlines grown by a safety margin (round joins), ready for the planner."""
+        if not math.isfinite(margin_m) or margin_m < 0.0:
+            raise ValueError(f"margin_m must be a finite number >= 0, got {margin_m!r}")
+        if margin_m == 0.0:
+            return ObstacleSet(self.polygons, self.names)
+        grown = [p.buffer(margin_m, quad_segs=MARGIN_QUAD_SEGMENTS) for p in self.polygons]
+        return ObstacleSet(grown, self.names)
+
+
+def _nearest_line(lines: Mapping[str, int], path: str) -> int | None:
+    """The line of `path`, else of its closest ancestor (a missing key has no line)."""
+    probe = path
+    while probe:
+        if probe in lines:
+            return lines[probe]
+        parent = re.sub(r"(\.[^.\[\]]+|\[\d+\])$", "", probe)
+        if parent == probe:
+            break
+        probe = parent
+    return lines.get(probe)
+
+
+def _number(value: Any) -> float | None:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return None
+    return float(value)
+
+
+def _points(
+    sec: Section, key: str, lat_lon: bool, frame: LocalFrame
+) -> list[tuple[float, float]]:
+    point_shape = "[lat_deg, lon_deg]" if lat_lon else "[x_m, y_m]"
+    shape = f"[{point_shape}, ...]"
+    raw = sec.raw(key)
+    if not isinstance(raw, list) or len(raw) < 3:
+        got = f"{len(raw)} point(s)" if isinstance(raw, list) else repr(raw)
+        sec.fail(key, f"needs at least 3 points, got {got}", f"write {shape}")
+    limits = ((-90.0, 90.0), (-180.0, 180.0)) if lat_lon else ((-LIMIT_M, LIMIT_M),) * 2
+    names = ("lat_deg", "lon_deg") if lat_lon else ("x_m", "y_m")
+    out = []
+    for i, point in enumerate(raw):
+        path = f"{sec.key_path(key)}[{i}]"
+        if not isinstance(point, list) or len(point) != 2:
+            raise ConfigError(
+                sec.file, path, f"expected a point {point_shape}, got {point!r}",
+                f"write {point_shape}", _nearest_line(sec.lines, path),
+            )
+        values = []
+        for value, name, (low, high) in zip(point, names, limits, strict=True):
+            number = _number(value)
+            if number is None or not math.isfinite(number) or not low <= number <= high:
+                raise ConfigError(
+                    sec.file, path, f"{name} {value!r} is not a finite number in "
+                    f"[{low:g}, {high:g}]", f"write {point_shape} with finite numbers",
+                    _nearest_line(sec.lines, path),
+                )
+            values.append(number)
+        out.append(frame.to_local(values[0], values[1]) if lat_lon else (values[0], values[1]))
+    return out
+
+
+def _only(sec: Section, allowed: tuple[str, ...]) -> None:
+    """Unknown keys first: a typo must be named before it looks like a missing key."""
+    unknown = [k for k in sec.data if k not in allowed]
+    if unknown:
+        sec.fail(unknown[0], "unknown key", "known keys here: " + ", ".join(allowed))
+
+
+def _circle(sec: Section, key: str, frame: LocalFrame) -> Polygon:
+    shp = sec.section(key)
+    assert shp is not None
+    _only(shp, ("x_m", "y_m", "radius_m") if key == "circle" else
+          ("lat_deg", "lon_deg", "radius_m"))
+    if key == "circle":
+        x = shp.number("x_m", min_value=-LIMIT_M, max_value=LIMIT_M)
+        y = shp.number("y_m", min_value=-LIMIT_M, max_value=LIMIT_M)
+    else:
+        x, y = frame.to_local(
+            shp.number("lat_deg", min_value=-90.0, max_value=90.0),
+            shp.number("lon_deg", min_value=-180.0, max_value=180.0),
+        )
+    radius = shp.number("radius_m", min_value=0.0, min_exclusive=True, max_value=MAX_RADIUS_M)
+    shp.done()
+    return circle_polygon(x, y, radius)
+
+
+def _obstacle(
+    sec: Section, seen: dict[str, str], frame: LocalFrame
+) -> tuple[str, Polygon]:
+    _only(sec, ("name", *SHAPE_KEYS))
+    if not sec.has("name"):
+        sec.fail("", "has no name", "add `name: <unique text>` to every obstacle")
+    name = sec.text("name")
+    if not name.strip() or len(name) > MAX_NAME_CHARS:
+        sec.fail("name", f"{name!r} must be 1 to {MAX_NAME_CHARS} characters",
+                 "give a short unique name")
+    if name in seen:
+        sec.fail("name", f"duplicate obstacle name {name!r} (first at {seen[name]})",
+                 "give every obstacle its own name")
+    seen[name] = sec.path
+    shapes = [k for k in SHAPE_KEYS if sec.has(k)]
+    if len(shapes) != 1:
+        got = "none" if not shapes else " and ".join(shapes)
+        sec.fail("", f"needs exactly one shape key of {', '.join(SHAPE_KEYS)}, got {got}",
+                 "give one shape per obstacle")
+    kind = shapes[0]
+    if kind in ("circle", "circle_ll"):
+        poly = _circle(sec, kind, frame)
+    else:
+        poly = Polygon(_points(sec, kind, kind == "polygon_ll", frame))
+        if not poly.is_valid or poly.area <= 0.0:
+            sec.fail(kind, f"is not a valid polygon ({explain_validity(poly)})",
+                     "list the vertices in order around the outline, without self-crossing")
+    sec.done()
+    return name, poly
+
+
+def parse_obstacles(
+    items: Any, key: str, file: str, lines: Mapping[str, int], frame: LocalFrame
+) -> list[tuple[str, Polygon]]:
+    """Validate an `obstacles:` list (at key path `key`) into named local polygons."""
+    if items is None:
+        return []
+    if not isinstance(items, list):
+        raise ConfigError(file, key, f"must be a list of obstacles, got {items!r}",
+                          "write each obstacle as a `- name: ...` list item",
+                          _nearest_line(lines, key))
+    seen: dict[str, str] = {}
+    out = []
+    for i, item in enumerate(items):
+        path = f"{key}[{i}]"
+        try:
+            out.append(_obstacle(Section(item, path, file, lines), seen, frame))
+        except ConfigError as exc:
+            if exc.line is not None:
+                raise
+            raise ConfigError(exc.file, exc.key, exc.problem, exc.fix,
+                              _nearest_line(lines, exc.key)) from None
+    return out
+
+
+def _origin(top: Section) -> tuple[float, float, float]:
+    keys = [k for k in ("home", "origin") if top.has(k)]
+    if not keys:
+        top.fail("", "has no origin for its local coordinates",
+                 "add `origin: {lat_deg: .., lon_deg: ..}` (or the simulator's `home:`)")
+    if len(keys) == 2:
+        top.fail("origin", "contradicts `home:`: the local frame needs one origin",
+                 "keep either `home:` or `origin:`")
+    sec = top.section(keys[0])
+    assert sec is not None
+    lat = sec.number("lat_deg", min_value=-90.0, max_value=90.0)
+    lon = sec.number("lon_deg", min_value=-180.0, max_value=180.0)
+    alt = sec.number("alt_m", 0.0, min_value=-500.0, max_value=9000.0)
+    # The simulator's home also carries its start heading; it means nothing to a chart.
+    sec.done(known=("heading_deg",) if keys[0] == "home" else ())
+    return lat, lon, alt
+
+
+def load_chart(path: str | Path) -> Chart:
+    """Read a chart (or simulator scenario) file; every problem is a ConfigError."""
+    file = str(path)
+    data, lines = load_yaml(path)
+    top = Section(data, "", file, lines)
+    lat, lon, alt = _origin(top)
+    try:
+        frame = LocalFrame(lat, lon, alt)
+    except ValueError as exc:  # unreachable after the range checks; kept for a clear message
+        raise ConfigError(file, "origin", str(exc), "fix the origin") from None
+    items = parse_obstacles(top.raw("obstacles"), "obstacles", file, lines, frame)
+    return Chart(
+        origin_lat_deg=lat,
+        origin_lon_deg=lon,
+        names=tuple(n for n, _ in items),
+        polygons=tuple(p for _, p in items),
+        origin_alt_m=alt,
+        source=file,
+    )

@@ -1,0 +1,300 @@
+"""AIS contacts: one constant-velocity Kalman track per MMSI, predicted to the guidance clock.
+
+AIS reports arrive irregularly (2 s for fast Class A ships, 10 s under way, 30 s for slow
+Class B, 3 min at anchor) and ArduPilot re-sends an unchanged vessel every 30 s with its
+age in `tslc`. So each report is dated `t_s - tslc_s` (when the vessel was heard, not when
+the message arrived), a re-send of the last report is recognised and ignored, and the filter
+steps by the real time between reports.
+
+Velocity is measured only from COG and SOG together. Heading is not a course (ArduPilot's own
+AIS simulator reports a heading and SOG that disagree with how its vessels move), so without
+COG the velocity comes from the positions alone. A first report's COG/SOG seeds the velocity
+loosely (`seed_vel_std_mps`), and a COG/SOG that contradicts an established track is left out
+of that update (position only), so odd units or a confused receiver cannot drag a track off
+its positions. A gate rejects position jumps per track, and a run of consistent jumps
+restarts the track (an MMSI reused, or a receiver that was wrong before).
+
+Defaults, and why:
+- expire under way after 60 s (two Class B intervals, six Class A ones); expire slow or
+  anchored/moored/aground vessels after 210 s (the 3 min reporting interval plus 30 s);
+  "slow" is a last reported speed under 1 m/s (about 2 kn, below which Class B drops to
+  3 min reports);
+- a vessel that reports no dimensions is taken as 20 m x 6 m: a small commercial craft, big
+  enough that a boat giving it room also clears most pleasure craft.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from papf_companion.estimation.cpa import cpa_tcpa
+from papf_companion.estimation.cv import (
+    IVX,
+    IVY,
+    IX,
+    IY,
+    ConstantVelocityFilter,
+    continuous_accel_noise,
+    position_std_m,
+)
+from papf_companion.estimation.jumps import JumpStreak
+from papf_companion.estimation.samples import AisSample, UpdateResult
+from papf_companion.geodesy import LocalFrame
+
+CHI2_2DOF_999 = 13.8155
+"""99.9 % quantile of the chi-square distribution with 2 degrees of freedom."""
+STATIONARY_NAV_STATUSES = frozenset({1, 5, 6})
+"""AIS navigational status: anchored, moored, aground (reported every 3 min)."""
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    """Noise, gating and expiry settings for AIS tracks (SI units)."""
+
+    pos_std_m: float = 10.0
+    """AIS position noise when the position-accuracy flag says worse than 10 m."""
+    accurate_pos_std_m: float = 3.0
+    """AIS position noise when the flag says better than 10 m (DGNSS)."""
+    vel_std_mps: float = 0.5
+    """Velocity-from-COG/SOG noise per axis (0.1 kn and 0.1 deg steps, receiver smoothing)."""
+    seed_vel_std_mps: float = 1.0
+    """Velocity uncertainty of a new track seeded from COG/SOG (at least vel_std_mps)."""
+    accel_psd_m2ps3: float = 0.01
+    """Process noise, white acceleration per axis: velocity uncertainty grows by 0.3 m/s in
+    10 s and 1.3 m/s in 3 min (traffic manoeuvres gently; a vessel turning 90 deg at 2.5 m/s
+    in a minute changes velocity by about 3.5 m/s)."""
+    init_vel_std_mps: float = 5.0
+    """Velocity uncertainty of a first report without usable COG/SOG."""
+    gate_chi2: float = CHI2_2DOF_999
+    reset_after_rejections: int = 3
+    jump_consistency_m: float = 50.0
+    expire_under_way_s: float = 60.0
+    expire_slow_s: float = 210.0
+    slow_speed_mps: float = 1.0
+    default_length_m: float = 20.0
+    default_beam_m: float = 6.0
+    duplicate_window_s: float = 1.5
+    """A report dated within this of the last, at the same position, is a re-send
+    (tslc is whole seconds, so the dates of a re-send wobble by up to a second)."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "reset_after_rejections":
+                if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                    raise ValueError(f"{f.name} must be a whole number >= 1, got {value!r}")
+                continue
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ValueError(f"{f.name} must be a number, got {value!r}")
+            if not math.isfinite(value) or value <= 0.0:
+                raise ValueError(f"{f.name} must be a finite number > 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class ContactTrack:
+    """One AIS contact predicted to a time, in local ENU metres."""
+
+    mmsi: int
+    name: str
+    x_m: float
+    y_m: float
+    vx_mps: float
+    vy_mps: float
+    speed_mps: float
+    course_enu_rad: float
+    heading_enu_rad: float | None
+    """The last reported heading (not propagated); None when the vessel does not send it."""
+    length_m: float
+    beam_m: float
+    pos_std_m: float
+    age_s: float
+    """Seconds since the vessel's last report was heard."""
+    n_reports: int
+    nav_status: int = 15
+    dimensions_reported: bool = False
+
+
+@dataclass
+class _Track:
+    filter: ConstantVelocityFilter
+    streak: JumpStreak
+    last_report_t_s: float
+    last_lat_lon: tuple[float, float]
+    last_speed_mps: float | None
+    nav_status: int
+    name: str = ""
+    heading_enu_rad: float | None = None
+    length_m: float | None = None
+    beam_m: float | None = None
+    n_reports: int = 1
+
+
+def encounter(
+    track: ContactTrack, own_xy_m: tuple[float, float], own_v_mps: tuple[float, float]
+) -> tuple[float, float, float, float]:
+    """(cpa_m, tcpa_s, range_m, bearing_enu_rad) of a contact seen from the own ship."""
+    cpa_m, tcpa_s = cpa_tcpa(own_xy_m, own_v_mps, (track.x_m, track.y_m),
+                             (track.vx_mps, track.vy_mps))
+    dx, dy = track.x_m - own_xy_m[0], track.y_m - own_xy_m[1]
+    return cpa_m, tcpa_s, math.hypot(dx, dy), math.atan2(dy, dx)
+
+
+class ContactTracker:
+    """All AIS contacts heard, one constant-velocity track per MMSI."""
+
+    def __init__(self, params: ContactParams, frame: LocalFrame):
+        self.params = params
+        self.frame = frame
+        self._tracks: dict[int, _Track] = {}
+
+    def __len__(self) -> int:
+        return len(self._tracks)
+
+    def _velocity(self, sample: AisSample) -> tuple[tuple[float, float] | None, float]:
+        """Measured (vx, vy) and its per-axis variance; None without both COG and SOG."""
+        speed, course = sample.speed_mps, sample.cog_enu_rad
+        var = self.params.vel_std_mps**2
+        if speed is not None and speed == 0.0:
+            return (0.0, 0.0), var
+        if speed is None or course is None:
+            return None, math.inf
+        return (speed * math.cos(course), speed * math.sin(course)), var
+
+    def update(self, sample: AisSample, t_s: float) -> UpdateResult:
+        """Fuse one AIS report whose message arrived at t_s."""
+        if not math.isfinite(t_s):
+            return UpdateResult(False, "t_s is not a finite number")
+        if not math.isfinite(sample.tslc_s) or sample.tslc_s < 0.0:
+            return UpdateResult(False, f"tslc_s {sample.tslc_s!r} is not a finite age >= 0")
+        try:
+            x, y = self.frame.to_local(sample.lat_deg, sample.lon_deg)
+        except ValueError as exc:
+            return UpdateResult(False, str(exc))
+        p = self.params
+        report_t = t_s - sample.tslc_s
+        velocity, vel_var = self._velocity(sample)
+        pos_std = p.accurate_pos_std_m if sample.position_accurate else p.pos_std_m
+        pos_var = pos_std * pos_std
+        track = self._tracks.get(sample.mmsi)
+        if track is None:
+            self._tracks[sample.mmsi] = self._new_track(
+                sample, report_t, x, y, velocity, pos_var, vel_var)
+            return UpdateResult(True, "new contact")
+        if report_t < track.last_report_t_s - p.duplicate_window_s:
+            return UpdateResult(False, "older than the track's last report", ignored=True)
+        self._static(track, sample)  # a re-send may carry newer static data (name, size)
+        same_place = (sample.lat_deg, sample.lon_deg) == track.last_lat_lon
+        if same_place and report_t <= track.last_report_t_s + p.duplicate_window_s:
+            return UpdateResult(False, "repeat of the last report", ignored=True)
+        report_t = max(report_t, track.filter.t_s)
+        d2 = track.filter.position_gate(report_t, x, y, pos_var)
+        if d2 > p.gate_chi2:
+            count = track.streak.add(report_t, x, y, velocity)
+            if count < p.reset_after_rejections:
+                return UpdateResult(
+                    False, f"position jump rejected (gate {d2:.1f} > {p.gate_chi2:.1f}); "
+                    f"{count}/{p.reset_after_rejections} toward restarting the track")
+            fresh = self._new_track(sample, report_t, x, y, velocity, pos_var, vel_var)
+            fresh.name = fresh.name or track.name
+            self._tracks[sample.mmsi] = fresh
+            return UpdateResult(True, f"track restarted after {count} consistent jumps",
+                                reset=True)
+        track.streak.clear()
+        note = "ok"
+        if velocity is not None:
+            d2_v = track.filter.velocity_gate(report_t, velocity, vel_var)
+            if d2_v > p.gate_chi2:
+                velocity = None
+                note = (f"ok, position only: COG/SOG disagree with the track (gate {d2_v:.1f} "
+                        f"> {p.gate_chi2:.1f})")
+        track.filter.update(report_t, x, y, pos_var, velocity, vel_var)
+        track.last_report_t_s = report_t
+        track.last_lat_lon = (sample.lat_deg, sample.lon_deg)
+        track.last_speed_mps = sample.speed_mps
+        track.n_reports += 1
+        return UpdateResult(True, note)
+
+    def _new_track(
+        self,
+        sample: AisSample,
+        report_t: float,
+        x: float,
+        y: float,
+        velocity: tuple[float, float] | None,
+        pos_var: float,
+        vel_var: float,
+    ) -> _Track:
+        p = self.params
+        vx, vy = velocity if velocity is not None else (0.0, 0.0)
+        vel_var0 = (max(vel_var, p.seed_vel_std_mps**2) if velocity is not None
+                    else p.init_vel_std_mps**2)
+        track = _Track(
+            filter=ConstantVelocityFilter(x, y, vx, vy, pos_var, vel_var0,
+                                          continuous_accel_noise(p.accel_psd_m2ps3), report_t),
+            streak=JumpStreak(p.jump_consistency_m),
+            last_report_t_s=report_t,
+            last_lat_lon=(sample.lat_deg, sample.lon_deg),
+            last_speed_mps=sample.speed_mps,
+            nav_status=sample.nav_status,
+        )
+        self._static(track, sample)
+        return track
+
+    @staticmethod
+    def _static(track: _Track, sample: AisSample) -> None:
+        """Identity and hull details: keep the last values the vessel actually sent."""
+        track.nav_status = sample.nav_status
+        track.heading_enu_rad = sample.heading_enu_rad
+        if sample.name:
+            track.name = sample.name
+        if sample.length_m is not None and sample.beam_m is not None:
+            track.length_m, track.beam_m = sample.length_m, sample.beam_m
+
+    def _expiry_s(self, track: _Track) -> float:
+        p = self.params
+        slow = track.last_speed_mps is not None and track.last_speed_mps < p.slow_speed_mps
+        if slow or track.nav_status in STATIONARY_NAV_STATUSES:
+            return p.expire_slow_s
+        return p.expire_under_way_s
+
+    def _expired(self, track: _Track, now_s: float) -> bool:
+        return now_s - track.last_report_t_s > self._expiry_s(track)
+
+    def tracks(self, now_s: float) -> list[ContactTrack]:
+        """Every live contact predicted to now_s, by MMSI; expired ones are left out."""
+        p = self.params
+        out = []
+        for mmsi in sorted(self._tracks):
+            track = self._tracks[mmsi]
+            if self._expired(track, now_s):
+                continue
+            x, cov = track.filter.predicted(now_s)
+            vx, vy = float(x[IVX]), float(x[IVY])
+            reported = track.length_m is not None and track.beam_m is not None
+            out.append(ContactTrack(
+                mmsi=mmsi,
+                name=track.name,
+                x_m=float(x[IX]),
+                y_m=float(x[IY]),
+                vx_mps=vx,
+                vy_mps=vy,
+                speed_mps=math.hypot(vx, vy),
+                course_enu_rad=math.atan2(vy, vx),
+                heading_enu_rad=track.heading_enu_rad,
+                length_m=track.length_m if track.length_m is not None else p.default_length_m,
+                beam_m=track.beam_m if track.beam_m is not None else p.default_beam_m,
+                pos_std_m=position_std_m(cov),
+                age_s=max(0.0, now_s - track.last_report_t_s),
+                n_reports=track.n_reports,
+                nav_status=track.nav_status,
+                dimensions_reported=reported,
+            ))
+        return out
+
+    def expire(self, now_s: float) -> list[int]:
+        """Drop contacts not heard within their expiry time; returns their MMSIs."""
+        gone = sorted(m for m, t in self._tracks.items() if self._expired(t, now_s))
+        for mmsi in gone:
+            del self._tracks[mmsi]
+        return gone

@@ -1,0 +1,1 @@
+"""Guidance: goals, the engagement policy and the safety layer (pure state machines)."""

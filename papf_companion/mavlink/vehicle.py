@@ -1,0 +1,376 @@
+"""The autopilot as the service sees it: a sans-IO state machine over decoded messages.
+
+Fed ``(message, now_s)`` and ticked with ``now_s``; it never reads a clock, so ``now_s`` may be
+simulated time running faster than the wall clock (the vehicle's own timeouts, such as
+GUID_TIMEOUT, run on vehicle time too). It answers "which component is the autopilot, is it
+alive, what mode, armed or not", and keeps commands and parameter reads alive across a lossy
+link. It can also pace the companion's 1 Hz heartbeat (``heartbeat_interval_s``) for callers
+that do not send their own.
+
+The autopilot is the first component whose HEARTBEAT names a real autopilot type (not
+MAV_AUTOPILOT_INVALID) and is not a ground station or onboard controller: behind MAVProxy or
+mavlink-router the link also carries ground-station heartbeats and our own echo. After that
+only the target's messages count.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter, deque
+from dataclasses import dataclass
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from papf_companion.mavlink import messages
+from papf_companion.mavlink.codec import COMPANION_COMPONENT_ID, COMPANION_SYSTEM_ID
+from papf_companion.mavlink.events import (
+    ArmedChanged,
+    CommandResult,
+    Event,
+    LinkLost,
+    LinkUp,
+    ModeChanged,
+    ParamReceived,
+    ParamRequestFailed,
+    StatusText,
+    VehicleRebooted,
+)
+
+NOT_AUTOPILOT_TYPES = frozenset({mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER})
+STATUSTEXT_CHUNK_LEN = 50
+"""STATUSTEXT.text is 50 characters; ArduPilot splits longer texts into chunks sharing an id
+and ends with a shorter (NUL-terminated) chunk."""
+STATUSTEXT_CHUNK_TIMEOUT_S = 2.0
+STATUSTEXT_HISTORY = 100
+UINT32_HALF_MS = 1 << 31
+
+
+def _positive(name: str, value: float) -> float:
+    number = float(value)
+    if not math.isfinite(number) or number <= 0.0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return number
+
+
+def _retries(name: str, value: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ValueError(f"{name} must be a whole number >= 0, got {value!r}")
+    return value
+
+
+def _check_now(now_s: float) -> float:
+    if not math.isfinite(now_s):
+        raise ValueError(f"now_s must be finite, got {now_s!r}")
+    return float(now_s)
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, bytes | bytearray):
+        value = bytes(value).decode("ascii", "replace")
+    return str(value).split("\x00", 1)[0]
+
+
+@dataclass(slots=True)
+class _PendingCommand:
+    msg: Any
+    sent_s: float
+    sends: int = 1
+    in_progress: bool = False
+
+
+@dataclass(slots=True)
+class _PendingParam:
+    sent_s: float | None = None
+    sends: int = 0
+
+
+@dataclass(slots=True)
+class _TextChunks:
+    severity: int
+    parts: list[str]
+    started_s: float
+
+
+class VehicleLink:
+    """Autopilot discovery, liveness, mode/arming state, commands and parameter reads."""
+
+    def __init__(self, *, system_id: int = COMPANION_SYSTEM_ID,
+                 component_id: int = COMPANION_COMPONENT_ID, target_system: int | None = None,
+                 link_timeout_s: float = 3.0, command_timeout_s: float = 1.0,
+                 command_retries: int = 3, param_timeout_s: float = 1.0,
+                 param_retries: int = 5, heartbeat_interval_s: float | None = None,
+                 reboot_threshold_s: float = 5.0) -> None:
+        self.system_id = system_id
+        self.component_id = component_id
+        self.wanted_system = target_system
+        """Accept only the autopilot of this system id (None: the first one heard)."""
+        self.link_timeout_s = _positive("link_timeout_s", link_timeout_s)
+        self.command_timeout_s = _positive("command_timeout_s", command_timeout_s)
+        self.command_retries = _retries("command_retries", command_retries)
+        self.param_timeout_s = _positive("param_timeout_s", param_timeout_s)
+        self.param_retries = _retries("param_retries", param_retries)
+        self.heartbeat_interval_s = None if heartbeat_interval_s is None else \
+            _positive("heartbeat_interval_s", heartbeat_interval_s)
+        """When set, ``tick`` emits the companion HEARTBEAT at this interval."""
+        self.reboot_threshold_ms = round(_positive("reboot_threshold_s",
+                                                   reboot_threshold_s) * 1000)
+
+        self.target_system: int | None = None
+        self.target_component: int | None = None
+        self.connected = False
+        self.last_heartbeat_s: float | None = None
+        self.mode: int | None = None
+        self.mode_name: str | None = None
+        self.armed: bool | None = None
+        self.system_status: int | None = None
+        self.vehicle_type: int | None = None
+        self.time_boot_ms: int | None = None
+        self.params: dict[str, float] = {}
+        self.statustexts: deque[StatusText] = deque(maxlen=STATUSTEXT_HISTORY)
+        self.counters: Counter[str] = Counter()
+        """``other_source`` (not the autopilot), ``ack_not_for_us``, ``ack_unexpected``."""
+        self._commands: dict[int, _PendingCommand] = {}
+        self._params: dict[str, _PendingParam] = {}
+        self._chunks: dict[int, _TextChunks] = {}
+        self._next_heartbeat_s: float | None = None
+
+    # -- queries ------------------------------------------------------------------------------
+    @property
+    def target(self) -> tuple[int, int] | None:
+        if self.target_system is None or self.target_component is None:
+            return None
+        return self.target_system, self.target_component
+
+    @property
+    def pending_commands(self) -> tuple[int, ...]:
+        return tuple(self._commands)
+
+    @property
+    def pending_params(self) -> tuple[str, ...]:
+        return tuple(self._params)
+
+    # -- input --------------------------------------------------------------------------------
+    def on_message(self, msg: Any, now_s: float) -> list[Event]:
+        """Update the state from one decoded message; the events it caused."""
+        now_s = _check_now(now_s)
+        kind = msg.get_type()
+        source = (msg.get_srcSystem(), msg.get_srcComponent())
+        if kind == "HEARTBEAT":
+            return self._on_heartbeat(msg, source, now_s)
+        if source != self.target:
+            self.counters["other_source"] += 1
+            return []
+        events = self._on_boot_time(msg)
+        if kind == "COMMAND_ACK":
+            events += self._on_command_ack(msg, now_s)
+        elif kind == "PARAM_VALUE":
+            name = _text(msg.param_id)
+            value = float(msg.param_value)
+            self.params[name] = value
+            self._params.pop(name, None)
+            events.append(ParamReceived(name, value))
+        elif kind == "STATUSTEXT":
+            events += self._on_statustext(msg, now_s)
+        return events
+
+    def _is_autopilot(self, msg: Any, source: tuple[int, int]) -> bool:
+        if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID or msg.type in NOT_AUTOPILOT_TYPES:
+            return False
+        if source == (self.system_id, self.component_id):
+            return False
+        return self.wanted_system is None or source[0] == self.wanted_system
+
+    def _on_heartbeat(self, msg: Any, source: tuple[int, int], now_s: float) -> list[Event]:
+        if self.target is None:
+            if not self._is_autopilot(msg, source):
+                self.counters["other_source"] += 1
+                return []
+            self.target_system, self.target_component = source
+        elif source != self.target:
+            self.counters["other_source"] += 1
+            return []
+        events: list[Event] = []
+        self.last_heartbeat_s = now_s
+        if not self.connected:
+            self.connected = True
+            events.append(LinkUp(source[0], source[1]))
+        self.vehicle_type = msg.type
+        self.system_status = msg.system_status
+        if msg.custom_mode != self.mode:
+            old = self.mode_name
+            self.mode = msg.custom_mode
+            self.mode_name = messages.mode_name(msg.custom_mode)
+            events.append(ModeChanged(old, self.mode_name))
+        armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        if armed != self.armed:
+            self.armed = armed
+            events.append(ArmedChanged(armed))
+        return events
+
+    def _on_boot_time(self, msg: Any) -> list[Event]:
+        boot_ms = getattr(msg, "time_boot_ms", None)
+        if not isinstance(boot_ms, int):
+            return []
+        last, self.time_boot_ms = self.time_boot_ms, boot_ms
+        if last is None:
+            return []
+        back_ms = last - boot_ms
+        # a jump back of about 2**32 ms is the uint32 wrapping after 49.7 days, not a reboot
+        if self.reboot_threshold_ms < back_ms < UINT32_HALF_MS:
+            return [VehicleRebooted()]
+        return []
+
+    def _on_command_ack(self, msg: Any, now_s: float) -> list[Event]:
+        # the autopilot addresses its ack to the command's sender; behind a router we also
+        # see acks meant for ground stations
+        if msg.target_system not in (0, self.system_id) or \
+                msg.target_component not in (0, self.component_id):
+            self.counters["ack_not_for_us"] += 1
+            return []
+        pending = self._commands.get(msg.command)
+        if pending is None:
+            # e.g. the second ack when both the first send and a retry got through
+            self.counters["ack_unexpected"] += 1
+            return []
+        if msg.result == mavlink.MAV_RESULT_IN_PROGRESS:
+            # resending would restart it: wait for the final ack instead
+            pending.in_progress = True
+            pending.sent_s = now_s
+            return []
+        del self._commands[msg.command]
+        return [CommandResult(msg.command, msg.result,
+                              msg.result == mavlink.MAV_RESULT_ACCEPTED, False)]
+
+    def _on_statustext(self, msg: Any, now_s: float) -> list[Event]:
+        text = _text(msg.text)
+        chunk_id = int(getattr(msg, "id", 0) or 0)
+        if chunk_id == 0:
+            return [self._text_event(msg.severity, text)]
+        chunks = self._chunks.get(chunk_id)
+        if chunks is None:
+            chunks = self._chunks[chunk_id] = _TextChunks(msg.severity, [], now_s)
+        chunks.parts.append(text)
+        if len(text) < STATUSTEXT_CHUNK_LEN:
+            del self._chunks[chunk_id]
+            return [self._text_event(chunks.severity, "".join(chunks.parts))]
+        return []
+
+    def _text_event(self, severity: int, text: str) -> StatusText:
+        event = StatusText(int(severity), text)
+        self.statustexts.append(event)
+        return event
+
+    # -- output -------------------------------------------------------------------------------
+    def send_command(self, msg: Any, now_s: float) -> list[Any]:
+        """Send a COMMAND_LONG/COMMAND_INT and keep it until its COMMAND_ACK or timeout.
+
+        Pending commands are keyed by command id because that is all an ack carries: a new
+        command with the same id replaces the pending one.
+        """
+        now_s = _check_now(now_s)
+        if msg.get_type() not in ("COMMAND_LONG", "COMMAND_INT"):
+            raise ValueError(f"send_command takes COMMAND_LONG or COMMAND_INT, got "
+                             f"{msg.get_type()}")
+        self._commands[msg.command] = _PendingCommand(msg, now_s)
+        return [msg]
+
+    def request_params(self, names: list[str] | tuple[str, ...], now_s: float) -> list[Any]:
+        """Read parameters by name; ``tick`` re-requests those that have not arrived.
+
+        Before the autopilot is known the requests wait; while the link is down no attempt
+        is spent. Values land in ``params`` with a ParamReceived each.
+        """
+        now_s = _check_now(now_s)
+        checked = [messages.check_param_name(name) for name in names]
+        for name in checked:
+            self._params[name] = _PendingParam()
+        return self._param_requests(now_s, checked)[1]
+
+    def tick(self, now_s: float) -> tuple[list[Event], list[Any]]:
+        """Time-driven work: link timeout, command retries, parameter re-reads (and the
+        companion heartbeat if ``heartbeat_interval_s`` is set)."""
+        now_s = _check_now(now_s)
+        events: list[Event] = []
+        out: list[Any] = []
+        if self.heartbeat_interval_s is not None and (
+                self._next_heartbeat_s is None or now_s >= self._next_heartbeat_s):
+            out.append(messages.companion_heartbeat())
+            self._next_heartbeat_s = now_s + self.heartbeat_interval_s
+        if self.connected and self.last_heartbeat_s is not None:
+            silence = now_s - self.last_heartbeat_s
+            if silence > self.link_timeout_s:
+                self.connected = False
+                events.append(LinkLost(silence))
+        command_events, resends = self._command_retries(now_s)
+        events += command_events
+        out += resends
+        param_events, requests = self._param_requests(now_s, list(self._params))
+        events += param_events
+        out += requests
+        events += self._stale_chunks(now_s)
+        return events, out
+
+    def _command_retries(self, now_s: float) -> tuple[list[Event], list[Any]]:
+        events: list[Event] = []
+        out: list[Any] = []
+        for command, pending in list(self._commands.items()):
+            waited = now_s - pending.sent_s
+            if pending.in_progress:
+                give_up = waited >= self.command_timeout_s * (self.command_retries + 1)
+            elif waited < self.command_timeout_s:
+                continue
+            else:
+                give_up = pending.sends > self.command_retries
+            if give_up:
+                del self._commands[command]
+                events.append(CommandResult(command, -1, False, True))
+                continue
+            if pending.in_progress:
+                continue
+            pending.msg = _retransmission(pending.msg)
+            pending.sends += 1
+            pending.sent_s = now_s
+            out.append(pending.msg)
+        return events, out
+
+    def _param_requests(self, now_s: float, names: list[str]) -> tuple[list[Event], list[Any]]:
+        if self.target is None or not self.connected:
+            return [], []
+        assert self.target_system is not None and self.target_component is not None
+        events: list[Event] = []
+        out: list[Any] = []
+        for name in names:
+            pending = self._params.get(name)
+            if pending is None:
+                continue
+            if pending.sent_s is not None and now_s - pending.sent_s < self.param_timeout_s:
+                continue
+            if pending.sends > self.param_retries:
+                del self._params[name]
+                events.append(ParamRequestFailed(name, pending.sends))
+                continue
+            pending.sends += 1
+            pending.sent_s = now_s
+            out.append(messages.param_request_read(self.target_system, self.target_component,
+                                                   name))
+        return events, out
+
+    def _stale_chunks(self, now_s: float) -> list[Event]:
+        """A chunked STATUSTEXT whose last chunk was lost still reaches the caller."""
+        events: list[Event] = []
+        for chunk_id, chunks in list(self._chunks.items()):
+            if now_s - chunks.started_s > STATUSTEXT_CHUNK_TIMEOUT_S:
+                del self._chunks[chunk_id]
+                events.append(self._text_event(chunks.severity, "".join(chunks.parts)))
+        return events
+
+
+def _retransmission(msg: Any) -> Any:
+    """COMMAND_LONG resends carry confirmation + 1, as the MAVLink command protocol asks, so
+    the autopilot can tell a retry from a new command; COMMAND_INT has no such field."""
+    if msg.get_type() != "COMMAND_LONG":
+        return msg
+    return mavlink.MAVLink_command_long_message(
+        msg.target_system, msg.target_component, msg.command, min(msg.confirmation + 1, 255),
+        msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)

@@ -1,0 +1,1 @@
+"""The companion service: MAVLink in, estimation, planning, guided targets out (asyncio)."""

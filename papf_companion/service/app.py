@@ -1,0 +1,685 @@
+"""The companion service: one asyncio task reads MAVLink, one times the guidance on vehicle time.
+
+Bytes from the transport go through the sans-IO codec into the vehicle state machine, the
+own-ship filter and the contact tracker. Every position report (at the guidance rate) runs one
+guidance cycle at once, so a target leaves a few hundred microseconds after the telemetry that
+caused it; a timer runs the cycle when telemetry stops, so silence is noticed and held on.
+Everything is timed on the vehicle's clock (service.clock), which is what lets the same
+service run a simulator at 20x speed-up unchanged.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from papf_companion.estimation.contacts import ContactParams, ContactTracker
+from papf_companion.estimation.cpa import cpa_tcpa
+from papf_companion.estimation.decode import (
+    decode_ais_vessel,
+    decode_attitude,
+    decode_global_position,
+    decode_gps_raw,
+    decode_vfr_hud,
+)
+from papf_companion.estimation.ownship import OwnShipFilter, OwnShipFilterParams
+from papf_companion.estimation.samples import Rejected
+from papf_companion.geodesy import LocalFrame
+from papf_companion.guidance.engagement import GUIDED, HOLD, EngagementPolicy
+from papf_companion.guidance.goals import GoalQueue
+from papf_companion.guidance.safety import SafetyLayer
+from papf_companion.mavlink import events as ev
+from papf_companion.mavlink import messages as mm
+from papf_companion.mavlink.codec import MavCodec
+from papf_companion.mavlink.mission import MissionDownload, waypoints
+from papf_companion.mavlink.tlog import TlogWriter
+from papf_companion.mavlink.transport import LinkClosed, Transport, connect_with_retry
+from papf_companion.mavlink.urls import parse_url
+from papf_companion.mavlink.vehicle import VehicleLink
+from papf_companion.planning import Goal, OwnShip, PlannerInputs, PlannerMemory, Status, plan
+from papf_companion.planning.angles import wrap_pi
+from papf_companion.planning.moving import MovingContact, MovingParams, moving_obstacles
+from papf_companion.service.clock import VehicleClock
+from papf_companion.service.config import ServiceConfig, chart_obstacles, waypoint_local
+from papf_companion.service.eventlog import EventLog
+
+# MAVLink message ids the service asks for (ardupilotmega dialect).
+MSG_GLOBAL_POSITION_INT = 33
+MSG_ATTITUDE = 30
+MSG_VFR_HUD = 74
+MSG_GPS_RAW_INT = 24
+MSG_AIS_VESSEL = 301
+MSG_HOME_POSITION = 242
+# REQUEST_DATA_STREAM fallback groups: POSITION 6, EXTRA1 10, EXTRA2 11, EXT_STATUS 2, ADSB? none
+STREAM_FALLBACK = ((6, "position_rate_hz"), (10, "attitude_rate_hz"),
+                   (11, "vfr_hud_rate_hz"), (2, "gps_raw_rate_hz"))
+PARAMS_NEEDED = ("WP_SPEED", "GUID_TIMEOUT")
+
+
+@dataclass
+class ServiceStatus:
+    """What the service is doing, for progress displays and the final summary."""
+
+    t_s: float = 0.0
+    link_up: bool = False
+    mode: str | None = None
+    armed: bool | None = None
+    engaged: bool = False
+    goal_index: int = 0
+    goals_total: int = 0
+    goals_reached: int = 0
+    finished: bool = False
+    x_m: float = math.nan
+    y_m: float = math.nan
+    speed_mps: float = math.nan
+    planner_status: str = ""
+    failsafe: str = ""
+    contacts: int = 0
+    failsafe_events: list[dict[str, Any]] = field(default_factory=list)
+    cycles: int = 0
+
+
+class CompanionService:
+    """The whole service; `run(stop)` drives it until `stop` is set (or the goals are done)."""
+
+    def __init__(self, cfg: ServiceConfig, *, log_dir: Path | None = None,
+                 progress: Callable[[ServiceStatus], None] | None = None,
+                 exit_when_done: bool = False,
+                 wall: Callable[[], float] = time.monotonic) -> None:
+        self.cfg = cfg
+        self.wall = wall
+        self.progress = progress
+        self.exit_when_done = exit_when_done
+        self.endpoint = parse_url(cfg.connection.url)
+        conn = cfg.connection
+        self.codec = MavCodec(conn.source_system, conn.source_component)
+        self.link = VehicleLink(system_id=conn.source_system,
+                                component_id=conn.source_component,
+                                link_timeout_s=conn.link_timeout_s,
+                                command_timeout_s=conn.command_timeout_s,
+                                command_retries=conn.command_retries)
+        self.clock = VehicleClock(cfg.clock.time_scale)
+        log_dir = log_dir if log_dir is not None else cfg.logs.dir
+        self.log_dir = log_dir
+        self.tlog = TlogWriter(log_dir / "companion.tlog") if (log_dir and cfg.logs.tlog) else None
+        self.events = EventLog(log_dir / "events.jsonl" if (log_dir and cfg.logs.events) else None)
+        self.engagement = EngagementPolicy(cfg.guidance.engagement, cfg.guidance.arm)
+        self.safety = SafetyLayer(cfg.guidance.on_failsafe == "hold",
+                                  cfg.guidance.max_estimate_age_s)
+        self.moving_params = MovingParams(**cfg.contacts)
+        self.static = chart_obstacles(cfg)
+        self.status = ServiceStatus()
+        self.transport: Transport | None = None
+        self.frame: LocalFrame | None = LocalFrame(*cfg.origin) if cfg.origin else None
+        self.filter: OwnShipFilter | None = None
+        self.tracker: ContactTracker | None = None
+        self.goals: GoalQueue | None = None
+        self.mission: MissionDownload | None = None
+        self.memory = PlannerMemory()
+        self.encounters: Any = None
+        self._ref_heading_enu_rad: float | None = None
+        self._ref_speed_mps = 0.0
+        self._period_s = 1.0 / cfg.guidance.rate_hz
+        self._last_cycle_s = -math.inf
+        self._last_heartbeat_s = -math.inf
+        self._last_estimate_log_s = -math.inf
+        self._streams_requested = False
+        self._interval_failures = 0
+        self._fallback_streams_sent = False
+        self._done = asyncio.Event()
+        self._guid_timeout_warned = False
+        self._rejected_counts: dict[str, int] = {}
+        if self.frame is not None:
+            self._make_estimators(self.frame)
+        if cfg.goals.source == "config" and self.frame is not None:
+            self._set_goals([Goal(*waypoint_local(w, self.frame), w.acceptance_radius_m)
+                             for w in cfg.goals.waypoints])
+
+    # --- set-up ---------------------------------------------------------------------------
+    def _make_estimators(self, frame: LocalFrame) -> None:
+        self.frame = frame
+        self.filter = OwnShipFilter(frame, OwnShipFilterParams(**self.cfg.filter))
+        self.tracker = ContactTracker(ContactParams(**self.cfg.contact_tracking), frame)
+
+    def _set_goals(self, goals: list[Goal]) -> None:
+        self.goals = GoalQueue(goals)
+        self.status.goals_total = len(goals)
+        self.status.goal_index = 0
+        self.memory = PlannerMemory()
+        blocked = []
+        for i, g in enumerate(goals):
+            hit = self.static.first_within(g.x_m, g.y_m, self.cfg.planner.goal_clearance_m)
+            if hit is not None:
+                blocked.append(f"goal {i} ({g.x_m:.1f}, {g.y_m:.1f}) is inside obstacle "
+                               f"{self.static.names[hit]!r}")
+        self._event("goals", goals=[{"x_m": g.x_m, "y_m": g.y_m,
+                                     "acceptance_radius_m": g.acceptance_radius_m}
+                                    for g in goals], problems=blocked)
+
+    def _origin_from(self, lat_deg: float, lon_deg: float, why: str) -> None:
+        if self.frame is not None:
+            return
+        frame = LocalFrame(lat_deg, lon_deg)
+        self._make_estimators(frame)
+        self._event("origin", lat_deg=lat_deg, lon_deg=lon_deg, source=why)
+        if self.cfg.goals.source == "config":
+            self._set_goals([Goal(*waypoint_local(w, frame), w.acceptance_radius_m)
+                             for w in self.cfg.goals.waypoints])
+        self._log_chart()
+
+    def _log_chart(self) -> None:
+        if self.frame is None:
+            return
+        obstacles = []
+        for name, poly in zip(self.cfg.chart.names, self.cfg.chart.polygons, strict=True):
+            ring = [list(self.frame.to_geodetic(x, y)) for x, y in poly.exterior.coords]
+            obstacles.append({"name": name, "polygon_ll": [[round(a, 8), round(b, 8)]
+                                                             for a, b in ring]})
+        self._event("chart", obstacles=obstacles, margin_m=self.cfg.chart.margin_m,
+                    safety_margin_m=self.moving_params.safety_margin_m)
+
+    # --- time and logging -----------------------------------------------------------------
+    def now_s(self) -> float:
+        return self.clock.now_s(self.wall())
+
+    def _event(self, kind: str, **fields: Any) -> None:
+        self.events.write(self.now_s(), kind, **fields)
+
+    def _send(self, msg: Any) -> None:
+        data = self.codec.encode(msg)
+        if self.tlog is not None:
+            self.tlog.write(data, time.time())
+        if self.transport is not None:
+            self.transport.send(data)
+
+    def _send_all(self, msgs: list[Any]) -> None:
+        for msg in msgs:
+            self._send(msg)
+
+    # --- the run --------------------------------------------------------------------------
+    async def run(self, stop: asyncio.Event) -> ServiceStatus:
+        """Run until `stop` is set; on the way out stop commanding and request HOLD."""
+        self._event("start", url=str(self.endpoint), config=self.cfg.source,
+                    origin=({"lat_deg": self.cfg.origin[0], "lon_deg": self.cfg.origin[1]}
+                            if self.cfg.origin else None),
+                    engagement=self.cfg.guidance.engagement, command=self.cfg.guidance.command,
+                    rate_hz=self.cfg.guidance.rate_hz, time_scale=self.cfg.clock.time_scale)
+        self._log_chart()
+        io_task = asyncio.create_task(self._io_loop(stop))
+        timer_task = asyncio.create_task(self._timer_loop(stop))
+        stop_task = asyncio.create_task(stop.wait())
+        done_task = asyncio.create_task(self._done.wait())
+        try:
+            await asyncio.wait({stop_task, done_task, io_task, timer_task},
+                               return_when=asyncio.FIRST_COMPLETED)
+            for task in (io_task, timer_task):
+                if task.done() and task.exception() is not None:
+                    raise task.exception()  # type: ignore[misc]
+        finally:
+            await self._shutdown()
+            for task in (io_task, timer_task, stop_task, done_task):
+                task.cancel()
+            await asyncio.gather(io_task, timer_task, stop_task, done_task,
+                                 return_exceptions=True)
+            self._close_logs()
+        return self.status
+
+    async def _io_loop(self, stop: asyncio.Event) -> None:
+        while not stop.is_set():
+            transport = await connect_with_retry(self.endpoint, stop)
+            if transport is None:
+                return
+            self.transport = transport
+            self._event("transport", state="open", peer=transport.peer)
+            try:
+                while True:
+                    data = await transport.recv()
+                    self.on_bytes(data)
+            except LinkClosed as exc:
+                self._event("transport", state="closed", reason=str(exc) or "peer closed")
+            finally:
+                self.transport = None
+                await transport.close()
+            self._link_down("transport closed")
+
+    async def _timer_loop(self, stop: asyncio.Event) -> None:
+        while not stop.is_set():
+            await asyncio.sleep(self.clock.wall_interval_s(self._period_s / 2))
+            self.tick()
+
+    # --- inputs ---------------------------------------------------------------------------
+    def on_bytes(self, data: bytes) -> None:
+        """Feed received bytes; runs a guidance cycle when a position report completes one."""
+        stamp = time.time()
+        for msg in self.codec.feed(data):
+            if self.tlog is not None:
+                self.tlog.write(msg.get_msgbuf(), stamp)
+            self.on_message(msg)
+
+    def on_message(self, msg: Any) -> None:
+        kind = msg.get_type()
+        src_sys = msg.get_srcSystem()
+        src_comp = msg.get_srcComponent()
+        boot_ms = getattr(msg, "time_boot_ms", None)
+        from_vehicle = (self.link.target_system in (None, src_sys)
+                        and self.link.target_component in (None, src_comp))
+        if boot_ms is not None and from_vehicle and self.link.target_system is not None:
+            self.clock.observe(int(boot_ms), self.wall())  # VehicleLink reports reboots
+        now = self.now_s()
+        for event in self.link.on_message(msg, now):
+            self._on_link_event(event, now)
+        if not from_vehicle or self.link.target_system is None:
+            return
+        if self.mission is not None and not self.mission.done and not self.mission.failed:
+            self._send_all(self.mission.on_message(msg, now))
+            self._check_mission(now)
+        if kind == "GLOBAL_POSITION_INT":
+            self._position(decode_global_position(msg), now, "GLOBAL_POSITION_INT")
+            if now - self._last_cycle_s >= 0.5 * self._period_s:
+                self.cycle(now)
+        elif kind == "GPS_RAW_INT":
+            self._position(decode_gps_raw(msg), now, "GPS_RAW_INT")
+        elif kind == "ATTITUDE":
+            self._heading(decode_attitude(msg), now, "ATTITUDE")
+        elif kind == "VFR_HUD":
+            self._heading(decode_vfr_hud(msg), now, "VFR_HUD")
+        elif kind == "AIS_VESSEL":
+            self._ais(msg, now)
+        elif kind == "HOME_POSITION":
+            self._origin_from(msg.latitude / 1e7, msg.longitude / 1e7, "HOME_POSITION")
+
+    def _position(self, sample: Any, now: float, source: str) -> None:
+        if isinstance(sample, Rejected):
+            self._reject(source, sample, now)
+            return
+        if self.filter is None:
+            self._origin_from(sample.lat_deg, sample.lon_deg, f"first {source} fix")
+        assert self.filter is not None
+        result = self.filter.update_position(sample, now)
+        self._filter_result(source, result)
+
+    def _heading(self, sample: Any, now: float, source: str) -> None:
+        if isinstance(sample, Rejected):
+            self._reject(source, sample, now)
+            return
+        if self.filter is not None:
+            self._filter_result(source, self.filter.update_heading(sample, now))
+
+    def _ais(self, msg: Any, now: float) -> None:
+        sample = decode_ais_vessel(msg)
+        if isinstance(sample, Rejected):
+            self._reject("AIS_VESSEL", sample, now)
+            return
+        if self.tracker is None:
+            return
+        result = self.tracker.update(sample, now)
+        self._filter_result("AIS_VESSEL", result, mmsi=sample.mmsi)
+        if not result.accepted:
+            return
+        self._log_contact(sample.mmsi, now)
+
+    def _log_contact(self, mmsi: int, now: float) -> None:
+        assert self.tracker is not None and self.frame is not None
+        est = self.filter.estimate(now) if self.filter is not None else None
+        for track in self.tracker.tracks(now):
+            if track.mmsi != mmsi:
+                continue
+            lat, lon = self.frame.to_geodetic(track.x_m, track.y_m)
+            cpa = tcpa = None
+            if est is not None:
+                cpa, tcpa = cpa_tcpa((est.x_m, est.y_m), (est.vx_mps, est.vy_mps),
+                                     (track.x_m, track.y_m), (track.vx_mps, track.vy_mps))
+            self._event("contact", mmsi=mmsi, name=track.name, lat_deg=round(lat, 8),
+                        lon_deg=round(lon, 8), x_m=round(track.x_m, 2), y_m=round(track.y_m, 2),
+                        speed_mps=round(track.speed_mps, 3),
+                        course_deg=round(math.degrees(track.course_enu_rad), 2),
+                        length_m=track.length_m, beam_m=track.beam_m,
+                        cpa_m=None if cpa is None else round(cpa, 2),
+                        tcpa_s=None if tcpa is None else round(tcpa, 2))
+
+    def _filter_result(self, source: str, result: Any, **extra: Any) -> None:
+        """Log what a filter refused (gated jumps, resets); stand-by sources are not news."""
+        if result.reset:
+            self._event("filter_reset", message=source, reason=result.reason, **extra)
+        elif not result.accepted and not result.ignored:
+            self._reject(source, Rejected("innovation", None, result.reason), self.now_s())
+
+
+    def _reject(self, source: str, rej: Rejected, now: float) -> None:
+        counts = self._rejected_counts
+        key = f"{source}.{rej.field}"
+        counts[key] = counts.get(key, 0) + 1
+        if counts[key] in (1, 10, 100, 1000) or counts[key] % 10000 == 0:
+            self._event("rejected", message=source, field=rej.field, value=repr(rej.value),
+                        reason=rej.reason, count=counts[key])
+
+    # --- vehicle events -------------------------------------------------------------------
+    def _on_link_event(self, event: Any, now: float) -> None:
+        if isinstance(event, ev.LinkUp):
+            self._event("link", state="up", target_system=event.target_system,
+                        target_component=event.target_component)
+            self._on_link_up(now)
+        elif isinstance(event, ev.LinkLost):
+            self._link_down(f"no heartbeat for {event.silence_s:.1f} s")
+        elif isinstance(event, ev.ModeChanged):
+            operator = self.engagement.on_mode_changed(event.old, event.new, now)
+            self.status.mode = event.new
+            self._event("mode", old=event.old, new=event.new,
+                        by="operator" if operator else ("service" if event.old else "vehicle"))
+            if operator:
+                self.safety.reset_latch()
+                self._ref_heading_enu_rad = None
+        elif isinstance(event, ev.ArmedChanged):
+            self.status.armed = event.armed
+            self._event("armed", armed=event.armed)
+        elif isinstance(event, ev.CommandResult):
+            self._event("command_result", command=event.command, result=event.result,
+                        accepted=event.accepted, timed_out=event.timed_out)
+            if event.command == 511 and not event.accepted:
+                self._interval_failures += 1
+                if not self._fallback_streams_sent:
+                    self._request_stream_fallback()
+        elif isinstance(event, ev.ParamReceived):
+            self._event("param", name=event.name, value=event.value)
+            if event.name == "GUID_TIMEOUT":
+                self._check_guid_timeout(event.value)
+        elif isinstance(event, ev.ParamRequestFailed):
+            self._event("warning", text=f"parameter {event.name} not received after "
+                                        f"{event.attempts} requests")
+        elif isinstance(event, ev.StatusText):
+            self._event("statustext", severity=event.severity, text=event.text)
+        elif isinstance(event, ev.VehicleRebooted):
+            self._event("vehicle_rebooted")
+            self._streams_requested = False
+            self._on_link_up(now)
+
+    def _on_link_up(self, now: float) -> None:
+        ts, tc = self.link.target_system, self.link.target_component
+        assert ts is not None and tc is not None
+        t = self.cfg.telemetry
+        wanted = [(MSG_GLOBAL_POSITION_INT, t.position_rate_hz), (MSG_ATTITUDE, t.attitude_rate_hz),
+                  (MSG_VFR_HUD, t.vfr_hud_rate_hz), (MSG_GPS_RAW_INT, t.gps_raw_rate_hz)]
+        if t.ais:
+            wanted.append((MSG_AIS_VESSEL, t.ais_rate_hz))
+        for msg_id, rate in wanted:
+            self._send_all(self.link.send_command(
+                mm.set_message_interval(ts, tc, msg_id, rate), now))
+        self._send(mm.command_long(ts, tc, 512, MSG_HOME_POSITION))
+        self._send_all(self.link.request_params(list(PARAMS_NEEDED), now))
+        self._streams_requested = True
+        self._fallback_streams_sent = False
+        if self.cfg.goals.source == "mission":
+            self.mission = MissionDownload(ts, tc, system_id=self.cfg.connection.source_system,
+                                           component_id=self.cfg.connection.source_component)
+            self._send_all(self.mission.start(now))
+            self._event("mission", state="downloading")
+
+    def _request_stream_fallback(self) -> None:
+        ts, tc = self.link.target_system, self.link.target_component
+        if ts is None or tc is None:
+            return
+        self._fallback_streams_sent = True
+        for stream_id, key in STREAM_FALLBACK:
+            self._send(mm.request_data_stream(ts, tc, stream_id, getattr(self.cfg.telemetry, key)))
+        self._event("telemetry", fallback="REQUEST_DATA_STREAM")
+
+    def _check_guid_timeout(self, guid_timeout_s: float) -> None:
+        if self._period_s > guid_timeout_s / 3 and not self._guid_timeout_warned:
+            self._guid_timeout_warned = True
+            self._event("warning", text=f"guidance period {self._period_s:g} s is not well "
+                                        f"inside GUID_TIMEOUT {guid_timeout_s:g} s")
+
+    def _check_mission(self, now: float) -> None:
+        m = self.mission
+        if m is None:
+            return
+        if m.failed:
+            self._event("mission", state="failed", error=m.error)
+            return
+        if not m.done:
+            return
+        items = waypoints(m.items)
+        if self.frame is None and items:
+            self._origin_from(items[0].lat_deg, items[0].lon_deg, "mission")
+        assert self.frame is not None
+        goals = []
+        for item in items:
+            x, y = self.frame.to_local(item.lat_deg, item.lon_deg)
+            radius = item.param2 if item.param2 > 0 else self.cfg.goals.acceptance_radius_m
+            goals.append(Goal(x, y, radius))
+        self._event("mission", state="downloaded", items=len(m.items), waypoints=len(goals))
+        self._set_goals(goals)
+
+    def _link_down(self, why: str) -> None:
+        if self.status.link_up or why.startswith("transport"):
+            self._event("link", state="lost", reason=why)
+        self.status.link_up = False
+        self._ref_heading_enu_rad = None
+
+    # --- the clock ------------------------------------------------------------------------
+    def tick(self) -> None:
+        """Timer work: heartbeat, command retries, link timeout, and cycles when data stops."""
+        now = self.now_s()
+        if now - self._last_heartbeat_s >= 1.0 / self.cfg.connection.heartbeat_rate_hz:
+            self._last_heartbeat_s = now
+            self._send(mm.companion_heartbeat())
+        events, msgs = self.link.tick(now)
+        self._send_all(msgs)
+        for event in events:
+            self._on_link_event(event, now)
+        if self.mission is not None and not self.mission.done and not self.mission.failed:
+            self._send_all(self.mission.tick(now))
+            self._check_mission(now)
+        if now - self._last_cycle_s >= 1.5 * self._period_s:
+            self.cycle(now)
+
+    # --- one guidance cycle ---------------------------------------------------------------
+    def cycle(self, now: float) -> None:
+        """Estimate, decide, plan, command: the service's one job, every period."""
+        self._last_cycle_s = now
+        st = self.status
+        st.cycles += 1
+        st.t_s = now
+        st.link_up = self.link.connected
+        st.mode = self.link.mode_name
+        st.armed = self.link.armed
+        est = self.filter.estimate(now) if self.filter is not None else None
+        if self.tracker is not None:
+            for mmsi in self.tracker.expire(now):
+                self._event("contact_lost", mmsi=mmsi)
+        if est is not None:
+            st.x_m, st.y_m, st.speed_mps = est.x_m, est.y_m, est.speed_mps
+            if now - self._last_estimate_log_s >= self.cfg.logs.estimate_every_s:
+                self._last_estimate_log_s = now
+                assert self.frame is not None
+                lat, lon = self.frame.to_geodetic(est.x_m, est.y_m)
+                self._event("estimate", x_m=round(est.x_m, 3), y_m=round(est.y_m, 3),
+                            lat_deg=round(lat, 8), lon_deg=round(lon, 8),
+                            heading_deg=round(math.degrees(est.heading_enu_rad), 2),
+                            speed_mps=round(est.speed_mps, 3), pos_std_m=round(est.pos_std_m, 3),
+                            position_age_s=round(est.position_age_s, 3), valid=est.valid,
+                            reason=est.reason)
+        cause = self.safety.check_inputs(
+            st.link_up,
+            est is not None and est.valid,
+            est.position_age_s if est is not None else math.inf,
+            est.reason if est is not None else "no position yet",
+        )
+        if not cause and self.link.params.get("WP_SPEED") is None:
+            cause = "WP_SPEED not read yet"
+        in_guided = st.mode == GUIDED
+        goal = self.goals.current if self.goals is not None else None
+        ready = not cause and goal is not None
+        decision = self.engagement.decide(st.mode, st.armed, now, ready,
+                                          failsafe=bool(self.safety.cause))
+        self._request(decision, now)
+        if not decision.steer or goal is None or st.finished:
+            st.engaged = False
+            # A cause that appears while not steering is still an episode worth reporting,
+            # but a vehicle outside GUIDED is the operator's: never ask it for HOLD.
+            self._safety(now, cause if (in_guided and st.armed) else "", in_guided)
+            self._ref_heading_enu_rad = None
+            self._report()
+            return
+        if cause:
+            st.engaged = False
+            self._safety(now, cause, in_guided)
+            self._ref_heading_enu_rad = None
+            self._report()
+            return
+        assert est is not None
+        out = self._plan(est, goal, now)
+        st.planner_status = out.status.value
+        if out.status is Status.REACHED:
+            self._goal_reached(now)
+            self._report()
+            return
+        planner_cause = self.safety.planner_cause(out.status.value, out.reason)
+        if planner_cause:
+            st.engaged = False
+            self._safety(now, planner_cause, in_guided)
+            self._report()
+            return
+        self._safety(now, "", in_guided)
+        st.engaged = True
+        self._command(out.heading_enu_rad, out.speed_mps)
+        self._report()
+
+    def _plan(self, est: Any, goal: Goal, now: float) -> Any:
+        """Build the planner's inputs (own ship on the heading reference), plan, log."""
+        measured = est.heading_enu_rad
+        ref = self._ref_heading_enu_rad
+        if ref is None or abs(wrap_pi(ref - measured)) > self.cfg.guidance.max_heading_lag_rad:
+            ref = measured
+            self._ref_speed_mps = min(est.speed_mps, self.cfg.planner.max_speed_mps)
+        own = OwnShip(est.x_m, est.y_m, ref, max(0.0, self._ref_speed_mps))
+        contacts = []
+        if self.tracker is not None:
+            for t in self.tracker.tracks(now):
+                contacts.append(MovingContact(str(t.mmsi), t.x_m, t.y_m, t.vx_mps, t.vy_mps,
+                                              t.length_m, t.beam_m, t.heading_enu_rad))
+        self.status.contacts = len(contacts)
+        picture, self.encounters = moving_obstacles(
+            own, (est.vx_mps, est.vy_mps), contacts, self.moving_params, self.encounters)
+        inputs = PlannerInputs(own, goal, self.static, moving=picture.current,
+                               predicted=picture.predicted)
+        out, self.memory = plan(inputs, self.cfg.planner, self.memory)
+        self._ref_heading_enu_rad = out.heading_enu_rad
+        self._ref_speed_mps = out.speed_mps
+        f = out.forces
+        self._event(
+            "plan", status=out.status.value, reason=out.reason,
+            heading_deg=round(math.degrees(out.heading_enu_rad), 2),
+            speed_mps=round(out.speed_mps, 3),
+            heading_ideal_deg=round(math.degrees(out.heading_ideal_enu_rad), 2),
+            heading_desired_deg=round(math.degrees(out.heading_desired_enu_rad), 2),
+            goal_distance_m=round(out.goal_distance_m, 2),
+            min_clearance_m=round(out.min_clearance_m, 2), nearest=out.nearest_obstacle,
+            x_m=round(est.x_m, 2), y_m=round(est.y_m, 2),
+            forces={k: [round(v[0], 4), round(v[1], 4)]
+                    for k, v in vars(f).items() if isinstance(v, tuple)},
+            encounters=[{"id": e.contact_id, "situation": str(e.situation), "role": str(e.role),
+                         "pass_side": str(e.pass_side), "cpa_m": round(e.cpa_m, 1),
+                         "tcpa_s": round(e.tcpa_s, 1), "active": e.active}
+                        for e in picture.encounters],
+        )
+        return out
+
+    def _command(self, heading_enu_rad: float, speed_mps: float) -> None:
+        ts, tc = self.link.target_system, self.link.target_component
+        assert ts is not None and tc is not None
+        wp_speed = float(self.link.params["WP_SPEED"])
+        speed = min(speed_mps, wp_speed)
+        boot_ms = int(self.now_s() * 1000) & 0xFFFFFFFF
+        if self.cfg.guidance.command == "attitude":
+            msg = mm.attitude_target_heading(ts, tc, heading_enu_rad, speed, wp_speed, boot_ms)
+        else:
+            msg = mm.position_target_velocity_yaw(ts, tc, heading_enu_rad, speed, boot_ms)
+        self._send(msg)
+
+    def _goal_reached(self, now: float) -> None:
+        assert self.goals is not None
+        idx = self.goals.index
+        nxt = self.goals.mark_reached(now)
+        self.status.goals_reached = len(self.goals.reached_at_s)
+        self.status.goal_index = self.goals.index
+        self.memory = PlannerMemory()
+        self._event("goal", index=idx, state="reached", next=None if nxt is None else
+                    {"x_m": nxt.x_m, "y_m": nxt.y_m})
+        if nxt is None:
+            self.status.finished = True
+            self.status.engaged = False
+            self._event("finished", goals_reached=self.status.goals_reached)
+            if self.cfg.guidance.at_last_goal == "hold":
+                self._request_hold(now, "last goal reached")
+            if self.exit_when_done:
+                self._done.set()
+
+    def _safety(self, now: float, cause: str, in_guided: bool) -> None:
+        verdict = self.safety.verdict(now, cause, self.status.link_up, in_guided)
+        self.status.failsafe = verdict.cause
+        if verdict.started:
+            record = {"t_s": round(now, 3), "reason": verdict.cause,
+                      "action": "hold" if verdict.request_hold else "stop commanding"}
+            self.status.failsafe_events.append(record)
+            self._event("failsafe", state="start", reason=verdict.cause, action=record["action"],
+                        latched=verdict.latched)
+        if verdict.cleared:
+            self._event("failsafe", state="clear")
+        if verdict.request_hold:
+            self._request_hold(now, verdict.cause)
+
+    def _request_hold(self, now: float, why: str) -> None:
+        ts, tc = self.link.target_system, self.link.target_component
+        if ts is None or tc is None or not self.link.connected:
+            return
+        self.engagement.note_request(HOLD, now)
+        self._send_all(self.link.send_command(mm.set_mode(ts, tc, mm.mode_number(HOLD)), now))
+        self._event("request", mode=HOLD, reason=why)
+
+    def _request(self, decision: Any, now: float) -> None:
+        ts, tc = self.link.target_system, self.link.target_component
+        if ts is None or tc is None:
+            return
+        if decision.request_mode:
+            self.engagement.note_request(decision.request_mode, now)
+            self._send_all(self.link.send_command(
+                mm.set_mode(ts, tc, mm.mode_number(decision.request_mode)), now))
+            self._event("request", mode=decision.request_mode, reason=decision.reason)
+        if decision.request_arm:
+            self._send_all(self.link.send_command(mm.arm(ts, tc, True), now))
+            self._event("request", arm=True, reason=decision.reason)
+
+    def _report(self) -> None:
+        if self.progress is not None:
+            self.progress(self.status)
+
+    # --- the end --------------------------------------------------------------------------
+    async def _shutdown(self) -> None:
+        """Stop commanding; request HOLD when configured and we were guiding; flush logs."""
+        now = self.now_s()
+        was_guiding = self.status.engaged or (self.link.mode_name == GUIDED and self.link.armed)
+        self.status.engaged = False
+        if (self.cfg.guidance.on_exit == "hold" and was_guiding and self.transport is not None
+                and self.link.connected and not self.status.finished):
+            self._request_hold(now, "service stopping")
+            # give the HOLD a moment (vehicle time) to be acknowledged
+            deadline = self.wall() + max(0.2, self.clock.wall_interval_s(2.0))
+            while self.wall() < deadline and self.link.mode_name != HOLD:
+                await asyncio.sleep(0.02)
+        self._event("stop", goals_reached=self.status.goals_reached,
+                    failsafes=len(self.status.failsafe_events))
+
+    def _close_logs(self) -> None:
+        self.events.close()
+        if self.tlog is not None:
+            self.tlog.close()
+
+
+def replace_url(cfg: ServiceConfig, url: str) -> ServiceConfig:
+    return replace(cfg, connection=replace(cfg.connection, url=url))

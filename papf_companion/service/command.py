@@ -1,0 +1,116 @@
+"""`papf-companion run` and `papf-companion check-config`: the service at the command line.
+
+`run` exits 0 after SIGINT/SIGTERM (having stopped commanding, requested HOLD when configured
+and flushed its logs), 2 on a bad config, 1 when it ends for any other reason.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+from papf_companion.config.errors import ConfigError
+
+
+def register(sub: Any) -> None:
+    run = sub.add_parser("run", help="run the companion service against an autopilot",
+                         description="Run the service: MAVLink in, PAPF guidance out.")
+    run.add_argument("--config", required=True, type=Path, help="service YAML file")
+    run.add_argument("--connect", metavar="URL",
+                     help="tcp:HOST:PORT, udpin:HOST:PORT, udpout:HOST:PORT or /dev/ttyX:BAUD "
+                          "(overrides connection.url)")
+    run.add_argument("--log-dir", type=Path, help="write companion.tlog and events.jsonl here "
+                                                  "(overrides logs.dir)")
+    run.add_argument("--time-scale", type=float, metavar="N",
+                     help="vehicle seconds per wall second (overrides clock.time_scale; the "
+                          "simulator's --speedup)")
+    run.add_argument("--exit-when-done", action="store_true",
+                     help="exit 0 once the last goal is reached (default: keep running)")
+    run.add_argument("--quiet", action="store_true", help="no progress lines")
+    run.set_defaults(func=run_command)
+    chk = sub.add_parser("check-config", help="validate a service YAML file (exit 2 if bad)")
+    chk.add_argument("config", type=Path)
+    chk.set_defaults(func=check_command)
+
+
+def check_command(args: argparse.Namespace) -> int:
+    from papf_companion.service.config import load_service_config
+
+    try:
+        cfg = load_service_config(args.config)
+    except ConfigError as exc:
+        print(f"papf-companion: {exc}", file=sys.stderr)
+        return 2
+    goals = (f"{len(cfg.goals.waypoints)} waypoint(s) from the file"
+             if cfg.goals.source == "config" else "the autopilot's mission")
+    print(f"{args.config}: ok — connect {cfg.connection.url}, guidance "
+          f"{cfg.guidance.rate_hz:g} Hz via {cfg.guidance.command}, engagement "
+          f"{cfg.guidance.engagement}, goals: {goals}, {len(cfg.chart.polygons)} static "
+          f"obstacle(s)")
+    return 0
+
+
+def run_command(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from papf_companion.service.app import CompanionService
+    from papf_companion.service.config import load_service_config
+
+    try:
+        cfg = load_service_config(args.config, url=args.connect)
+    except ConfigError as exc:
+        print(f"papf-companion: {exc}", file=sys.stderr)
+        return 2
+    if args.time_scale is not None:
+        if not 0 < args.time_scale <= 1000:
+            print("papf-companion: --time-scale must be in (0, 1000]", file=sys.stderr)
+            return 2
+        cfg = dataclasses.replace(cfg, clock=dataclasses.replace(cfg.clock,
+                                                                 time_scale=args.time_scale))
+    progress = None if args.quiet else _progress_printer()
+    service = CompanionService(cfg, log_dir=args.log_dir, progress=progress,
+                               exit_when_done=args.exit_when_done)
+    print(f"papf-companion: connecting to {cfg.connection.url}", file=sys.stderr, flush=True)
+    return asyncio.run(_run(service, args.exit_when_done))
+
+
+async def _run(service: Any, exit_when_done: bool) -> int:
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    signalled: list[int] = []
+
+    def on_signal(sig: int) -> None:
+        signalled.append(sig)
+        stop.set()
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        loop.add_signal_handler(sig, on_signal, sig)
+    status = await service.run(stop)
+    if signalled:
+        print(f"papf-companion: stopped by {signal.Signals(signalled[0]).name}; "
+              f"{status.goals_reached}/{status.goals_total} goals reached", file=sys.stderr)
+        return 0
+    if exit_when_done and status.finished:
+        print(f"papf-companion: all {status.goals_total} goals reached", file=sys.stderr)
+        return 0
+    return 1
+
+
+def _progress_printer() -> Any:
+    """A line per few vehicle seconds on stderr: where, what mode, what the planner says."""
+    last = [-1e9]
+
+    def show(st: Any) -> None:
+        if st.t_s - last[0] < 5.0:
+            return
+        last[0] = st.t_s
+        print(f"t={st.t_s:7.1f}s mode={st.mode or '?':<8} "
+              f"{'GUIDING' if st.engaged else 'idle   '} goal {st.goals_reached}/"
+              f"{st.goals_total} pos=({st.x_m:7.1f},{st.y_m:7.1f}) v={st.speed_mps:4.2f} "
+              f"contacts={st.contacts} {st.failsafe}", file=sys.stderr, flush=True)
+
+    return show

@@ -1,0 +1,477 @@
+"""The service configuration (config/service.yaml): validated once, at load, into frozen types.
+
+Every problem is a ConfigError naming the file, the key path, its line and the fix, so
+`papf-companion check-config FILE` and `papf-companion run` fail the same way (exit 2).
+Relative paths in the file (`chart.file`, `logs.dir`) are relative to the file's own folder,
+so a config and its chart can move together. docs/deploy.md documents every key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from shapely.geometry import Polygon
+
+from papf_companion.config.errors import ConfigError
+from papf_companion.config.scenario import planner_params
+from papf_companion.config.yamlio import Section, load_yaml
+from papf_companion.planning import PlannerParams, Variant
+
+COMMAND_KINDS = ("attitude", "velocity")
+"""`attitude`: SET_ATTITUDE_TARGET (heading quaternion + thrust = speed / WP_SPEED);
+`velocity`: SET_POSITION_TARGET_GLOBAL_INT velocity + yaw."""
+ENGAGEMENTS = ("wait", "takeover")
+HOLD_CHOICES = ("hold", "none")
+GOAL_SOURCES = ("config", "mission")
+LIMIT_M = 1e6
+
+
+@dataclass(frozen=True)
+class ConnectionConfig:
+    url: str = "tcp:127.0.0.1:5760"
+    source_system: int = 1
+    source_component: int = 191
+    heartbeat_rate_hz: float = 1.0
+    link_timeout_s: float = 3.0
+    command_timeout_s: float = 1.0
+    command_retries: int = 3
+
+
+@dataclass(frozen=True)
+class ClockConfig:
+    time_scale: float = 1.0
+    """Vehicle seconds per wall second: 1 on a real boat, the simulator's speed-up otherwise."""
+
+
+@dataclass(frozen=True)
+class TelemetryConfig:
+    position_rate_hz: float = 5.0
+    attitude_rate_hz: float = 10.0
+    vfr_hud_rate_hz: float = 2.0
+    gps_raw_rate_hz: float = 2.0
+    ais: bool = True
+    ais_rate_hz: float = 5.0
+
+
+@dataclass(frozen=True)
+class GuidanceConfig:
+    rate_hz: float = 5.0
+    command: str = "attitude"
+    engagement: str = "wait"
+    arm: bool = True
+    """Under `takeover`, also arm the vehicle (never under `wait`)."""
+    at_last_goal: str = "hold"
+    on_exit: str = "hold"
+    on_failsafe: str = "hold"
+    max_estimate_age_s: float = 1.0
+    """Own-ship position older than this (vehicle time) stops the steering."""
+    max_heading_lag_rad: float = math.radians(30.0)
+    """The planner's heading reference is re-anchored to the measured heading beyond this."""
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A goal in the file: lat/lon, or local metres about the origin."""
+
+    acceptance_radius_m: float
+    lat_deg: float | None = None
+    lon_deg: float | None = None
+    x_m: float | None = None
+    y_m: float | None = None
+
+    @property
+    def is_local(self) -> bool:
+        return self.x_m is not None
+
+
+@dataclass(frozen=True)
+class GoalsConfig:
+    source: str = "config"
+    acceptance_radius_m: float = 5.0
+    waypoints: tuple[Waypoint, ...] = ()
+
+
+@dataclass(frozen=True)
+class ChartConfig:
+    """Static obstacles, already in the service's local frame (metres about `origin`)."""
+
+    names: tuple[str, ...] = ()
+    polygons: tuple[Polygon, ...] = ()
+    margin_m: float = 2.0
+    """Static safety margin: outlines are grown by this before planning."""
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class LogsConfig:
+    dir: Path | None = None
+    tlog: bool = True
+    events: bool = True
+    estimate_every_s: float = 1.0
+    """An `estimate` event at most this often (planner outputs are logged every cycle)."""
+
+
+@dataclass(frozen=True)
+class ServiceConfig:
+    connection: ConnectionConfig = field(default_factory=ConnectionConfig)
+    clock: ClockConfig = field(default_factory=ClockConfig)
+    telemetry: TelemetryConfig = field(default_factory=TelemetryConfig)
+    guidance: GuidanceConfig = field(default_factory=GuidanceConfig)
+    goals: GoalsConfig = field(default_factory=GoalsConfig)
+    origin: tuple[float, float] | None = None
+    chart: ChartConfig = field(default_factory=ChartConfig)
+    planner: PlannerParams = field(default_factory=PlannerParams)
+    contacts: dict[str, float] = field(default_factory=dict)
+    """Overrides for the moving-obstacle parameters (MovingParams field -> value)."""
+    contact_tracking: dict[str, float] = field(default_factory=dict)
+    """Overrides for the contact tracker (ContactParams field -> value)."""
+    filter: dict[str, float] = field(default_factory=dict)
+    """Overrides for the own-ship filter (OwnShipFilterParams field -> value)."""
+    logs: LogsConfig = field(default_factory=LogsConfig)
+    source: str = ""
+
+
+def _rate(sec: Section, key: str, default: float, low: float = 0.0, high: float = 50.0) -> float:
+    return sec.number(key, default, min_value=low, max_value=high, min_exclusive=low == 0.0)
+
+
+def _connection(sec: Section | None) -> ConnectionConfig:
+    if sec is None:
+        return ConnectionConfig()
+    d = ConnectionConfig()
+    url = sec.text("url", d.url)
+    _check_url(sec, "url", url)
+    out = ConnectionConfig(
+        url=url,
+        source_system=sec.integer("source_system", d.source_system, min_value=1, max_value=255),
+        source_component=sec.integer(
+            "source_component", d.source_component, min_value=1, max_value=255
+        ),
+        heartbeat_rate_hz=_rate(sec, "heartbeat_rate_hz", d.heartbeat_rate_hz, high=10.0),
+        link_timeout_s=sec.number(
+            "link_timeout_s", d.link_timeout_s, min_value=0.5, max_value=60.0
+        ),
+        command_timeout_s=sec.number(
+            "command_timeout_s", d.command_timeout_s, min_value=0.1, max_value=30.0
+        ),
+        command_retries=sec.integer("command_retries", d.command_retries, max_value=20),
+    )
+    sec.done()
+    return out
+
+
+def _check_url(sec: Section, key: str, url: str) -> None:
+    from papf_companion.mavlink.urls import parse_url
+
+    try:
+        parse_url(url)
+    except ValueError as exc:
+        sec.fail(key, str(exc))
+
+
+def _clock(sec: Section | None) -> ClockConfig:
+    if sec is None:
+        return ClockConfig()
+    out = ClockConfig(sec.number("time_scale", 1.0, min_value=0.0, min_exclusive=True,
+                                 max_value=1000.0))
+    sec.done()
+    return out
+
+
+def _telemetry(sec: Section | None) -> TelemetryConfig:
+    if sec is None:
+        return TelemetryConfig()
+    d = TelemetryConfig()
+    out = TelemetryConfig(
+        position_rate_hz=_rate(sec, "position_rate_hz", d.position_rate_hz),
+        attitude_rate_hz=_rate(sec, "attitude_rate_hz", d.attitude_rate_hz),
+        vfr_hud_rate_hz=_rate(sec, "vfr_hud_rate_hz", d.vfr_hud_rate_hz),
+        gps_raw_rate_hz=_rate(sec, "gps_raw_rate_hz", d.gps_raw_rate_hz),
+        ais=sec.boolean("ais", d.ais),
+        ais_rate_hz=_rate(sec, "ais_rate_hz", d.ais_rate_hz),
+    )
+    sec.done()
+    return out
+
+
+def _guidance(sec: Section | None, link_timeout_s: float) -> GuidanceConfig:
+    if sec is None:
+        return GuidanceConfig()
+    d = GuidanceConfig()
+    out = GuidanceConfig(
+        rate_hz=sec.number("rate_hz", d.rate_hz, min_value=1.0, max_value=20.0),
+        command=sec.text("command", d.command, COMMAND_KINDS),
+        engagement=sec.text("engagement", d.engagement, ENGAGEMENTS),
+        arm=sec.boolean("arm", d.arm),
+        at_last_goal=sec.text("at_last_goal", d.at_last_goal, HOLD_CHOICES),
+        on_exit=sec.text("on_exit", d.on_exit, HOLD_CHOICES),
+        on_failsafe=sec.text("on_failsafe", d.on_failsafe, HOLD_CHOICES),
+        max_estimate_age_s=sec.number(
+            "max_estimate_age_s", d.max_estimate_age_s, min_value=0.1, max_value=10.0
+        ),
+        max_heading_lag_rad=math.radians(
+            sec.number("max_heading_lag_deg", math.degrees(d.max_heading_lag_rad),
+                       min_value=1.0, max_value=180.0)
+        ),
+    )
+    sec.done()
+    return out
+
+
+def _waypoint(path: str, item: Any, file: str, lines: Mapping[str, int],
+              default_radius_m: float) -> Waypoint:
+    sec = Section(item, path, file, lines)
+    radius = sec.number("acceptance_radius_m", default_radius_m, min_value=0.0,
+                        min_exclusive=True, max_value=1e4)
+    has_ll = sec.has("lat_deg") or sec.has("lon_deg")
+    has_xy = sec.has("x_m") or sec.has("y_m")
+    if has_ll == has_xy:
+        sec.fail("", "needs either lat_deg + lon_deg or x_m + y_m",
+                 "give a waypoint in WGS84 degrees or in local metres, not both")
+    if has_ll:
+        wp = Waypoint(radius,
+                      lat_deg=sec.number("lat_deg", min_value=-90.0, max_value=90.0),
+                      lon_deg=sec.number("lon_deg", min_value=-180.0, max_value=180.0))
+    else:
+        wp = Waypoint(radius,
+                      x_m=sec.number("x_m", min_value=-LIMIT_M, max_value=LIMIT_M),
+                      y_m=sec.number("y_m", min_value=-LIMIT_M, max_value=LIMIT_M))
+    sec.done()
+    return wp
+
+
+def _goals(sec: Section | None, file: str, lines: Mapping[str, int]) -> GoalsConfig:
+    if sec is None:
+        return GoalsConfig()
+    source = sec.text("source", "config", GOAL_SOURCES)
+    radius = sec.number("acceptance_radius_m", 5.0, min_value=0.0, min_exclusive=True,
+                        max_value=1e4)
+    items = sec.items("waypoints", required=source == "config")
+    if source == "config" and not items:
+        sec.fail("waypoints", "is empty", "add at least one waypoint, or use `source: mission`")
+    if source == "mission" and items:
+        sec.fail("waypoints", "is given with `source: mission`",
+                 "remove the waypoints or use `source: config`")
+    wps = tuple(_waypoint(p, it, file, lines, radius) for p, it in items)
+    sec.done()
+    return GoalsConfig(source, radius, wps)
+
+
+def _origin(sec: Section | None) -> tuple[float, float] | None:
+    if sec is None:
+        return None
+    out = (sec.number("lat_deg", min_value=-89.0, max_value=89.0),
+           sec.number("lon_deg", min_value=-180.0, max_value=180.0))
+    sec.done()
+    return out
+
+
+def _chart(sec: Section | None, origin: tuple[float, float] | None, base: Path,
+           file: str, lines: Mapping[str, int]) -> tuple[ChartConfig, tuple[float, float] | None]:
+    """Obstacles from `chart.file` and/or inline `chart.obstacles`, in our local frame.
+
+    The frame's origin is `origin:` when given, else the chart file's own origin (its
+    `home:`). Obstacles of a chart file with another origin are carried over through WGS84.
+    """
+    from papf_companion.chart import load_chart, parse_obstacles
+    from papf_companion.geodesy import LocalFrame
+
+    if sec is None:
+        return ChartConfig(), origin
+    margin = sec.number("margin_m", ChartConfig.margin_m, min_value=0.0, max_value=1e3)
+    names: list[str] = []
+    polygons: list[Polygon] = []
+    sources: list[str] = []
+    if sec.has("file"):
+        rel = sec.text("file")
+        path = (base / rel) if not Path(rel).is_absolute() else Path(rel)
+        if not path.is_file():
+            sec.fail("file", f"no such file {str(path)!r}", "give a path relative to this file")
+        chart = load_chart(path)
+        sources.append(str(path))
+        if origin is None:
+            origin = (chart.origin_lat_deg, chart.origin_lon_deg)
+        same = math.isclose(origin[0], chart.origin_lat_deg, abs_tol=1e-9) and math.isclose(
+            origin[1], chart.origin_lon_deg, abs_tol=1e-9)
+        ours = LocalFrame(*origin)
+        theirs = chart.frame()
+        for name, poly in zip(chart.names, chart.polygons, strict=True):
+            if not same:
+                ring = [ours.to_local(*theirs.to_geodetic(x, y)) for x, y in poly.exterior.coords]
+                poly = Polygon(ring)
+            names.append(name)
+            polygons.append(poly)
+    if sec.has("obstacles"):
+        if origin is None:
+            sec.fail("obstacles", "needs an origin for its local coordinates",
+                     "add `origin: {lat_deg, lon_deg}` at the top level or a `chart.file`")
+        raw = sec.raw("obstacles")
+        for name, poly in parse_obstacles(raw, sec.key_path("obstacles"), file, lines,
+                                          LocalFrame(*origin)):
+            names.append(name)
+            polygons.append(poly)
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        sec.fail("obstacles", f"obstacle name {dupes[0]!r} appears twice",
+                 "give every obstacle a unique name")
+    sec.done()
+    return ChartConfig(tuple(names), tuple(polygons), margin, ", ".join(sources)), origin
+
+
+def _overrides(sec: Section | None, cls: type, what: str) -> dict[str, float]:
+    """Numeric overrides of a parameter dataclass, checked by building it once."""
+    if sec is None:
+        return {}
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    out: dict[str, float] = {}
+    for key in list(sec.data):
+        if key not in fields:
+            known = ", ".join(sorted(fields))
+            sec.fail(key, "unknown key", f"known keys here: {known}")
+        default = getattr(cls(), key)
+        if isinstance(default, bool):
+            out[key] = sec.boolean(key)
+        elif isinstance(default, int):
+            out[key] = sec.integer(key, min_value=0, max_value=10**6)
+        else:
+            out[key] = sec.number(key, min_value=-1e9, max_value=1e9)
+    try:
+        cls(**out)
+    except (ValueError, TypeError) as exc:
+        sec.fail("", f"invalid {what} parameters: {exc}", "see docs/deploy.md for the ranges")
+    sec.done()
+    return out
+
+
+def _logs(sec: Section | None, base: Path) -> LogsConfig:
+    if sec is None:
+        return LogsConfig()
+    d = LogsConfig()
+    raw_dir = sec.text("dir", "") if sec.has("dir") else ""
+    out = LogsConfig(
+        dir=(base / raw_dir) if raw_dir and not Path(raw_dir).is_absolute()
+        else (Path(raw_dir) if raw_dir else None),
+        tlog=sec.boolean("tlog", d.tlog),
+        events=sec.boolean("events", d.events),
+        estimate_every_s=sec.number("estimate_every_s", d.estimate_every_s, min_value=0.0,
+                                    max_value=3600.0),
+    )
+    sec.done()
+    return out
+
+
+def _moving_params_cls() -> type:
+    from papf_companion.planning.moving import MovingParams
+
+    return MovingParams
+
+
+def _filter_params_cls() -> type:
+    from papf_companion.estimation.ownship import OwnShipFilterParams
+
+    return OwnShipFilterParams
+
+
+def _contact_params_cls() -> type:
+    from papf_companion.estimation.contacts import ContactParams
+
+    return ContactParams
+
+
+def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceConfig:
+    """Read and validate a service config; `url` (the --connect option) overrides its URL."""
+    file = str(path)
+    if not Path(path).is_file():
+        raise ConfigError(file, "", "no such file", "give the path of a service YAML file")
+    data, lines = load_yaml(path)
+    if data is None:
+        raise ConfigError(file, "", "the file is empty", "start from config/service.yaml")
+    base = Path(path).resolve().parent
+    top = Section(data, "", file, lines)
+    connection = _connection(top.section("connection", required=False))
+    if url is not None:
+        try:
+            from papf_companion.mavlink.urls import parse_url
+
+            parse_url(url)
+        except ValueError as exc:
+            raise ConfigError("--connect", "", str(exc)) from None
+        connection = dataclasses.replace(connection, url=url)
+    guidance = _guidance(top.section("guidance", required=False), connection.link_timeout_s)
+    origin = _origin(top.section("origin", required=False))
+    chart, origin = _chart(top.section("chart", required=False), origin, base, file, lines)
+    goals = _goals(top.section("goals", required=False), file, lines)
+    if origin is None and any(w.is_local for w in goals.waypoints):
+        top.fail("goals", "local x_m/y_m waypoints need an origin",
+                 "add `origin: {lat_deg, lon_deg}` or a `chart.file` with a home")
+    psec = top.section("planner", required=False)
+    variant = None
+    if psec is not None and psec.has("variant"):
+        variant = Variant(psec.text("variant", choices=[v.value for v in Variant]))
+    planner = planner_params(psec, 1.0 / guidance.rate_hz, variant)
+    if psec is not None:
+        psec.done(known=("variant",))
+    cfg = ServiceConfig(
+        connection=connection,
+        clock=_clock(top.section("clock", required=False)),
+        telemetry=_telemetry(top.section("telemetry", required=False)),
+        guidance=guidance,
+        goals=goals,
+        origin=origin,
+        chart=chart,
+        planner=planner,
+        contacts=_overrides(top.section("contacts", required=False), _moving_params_cls(),
+                            "contacts"),
+        contact_tracking=_overrides(top.section("contact_tracking", required=False),
+                                    _contact_params_cls(), "contact tracking"),
+        filter=_overrides(top.section("filter", required=False), _filter_params_cls(),
+                          "filter"),
+        logs=_logs(top.section("logs", required=False), base),
+        source=file,
+    )
+    top.done(known=("name", "description"))
+    _check_consistency(cfg, top)
+    return cfg
+
+
+def _check_consistency(cfg: ServiceConfig, top: Section) -> None:
+    """Cross-key checks: what each key allows alone but not together."""
+    if cfg.guidance.max_estimate_age_s >= cfg.connection.link_timeout_s * 2:
+        top.fail("guidance.max_estimate_age_s",
+                 f"{cfg.guidance.max_estimate_age_s:g} s is far beyond the link timeout",
+                 "keep it below 2 x connection.link_timeout_s")
+    if cfg.origin is None or not cfg.chart.polygons:
+        return
+    from papf_companion.geodesy import LocalFrame
+
+    frame = LocalFrame(*cfg.origin)
+    grown = chart_obstacles(cfg)
+    for i, wp in enumerate(cfg.goals.waypoints):
+        x, y = waypoint_local(wp, frame)
+        hit = grown.first_within(x, y, cfg.planner.goal_clearance_m)
+        if hit is not None:
+            top.fail(f"goals.waypoints[{i}]",
+                     f"lies inside (or within {cfg.planner.goal_clearance_m:g} m of) obstacle "
+                     f"{grown.names[hit]!r} grown by chart.margin_m {cfg.chart.margin_m:g} m",
+                     "move the waypoint into open water")
+
+
+def waypoint_local(wp: Waypoint, frame: Any) -> tuple[float, float]:
+    """A waypoint in local ENU metres."""
+    if wp.is_local:
+        return float(wp.x_m), float(wp.y_m)  # type: ignore[arg-type]
+    return frame.to_local(wp.lat_deg, wp.lon_deg)
+
+
+def chart_obstacles(cfg: ServiceConfig) -> Any:
+    """The static obstacles grown by the chart margin, as the planner's ObstacleSet."""
+    from papf_companion.planning.obstacles import ObstacleSet
+
+    m = cfg.chart.margin_m
+    polys = [p.buffer(m, join_style="mitre") if m > 0 else p for p in cfg.chart.polygons]
+    return ObstacleSet.from_geometries(polys, cfg.chart.names)
