@@ -43,7 +43,7 @@ def main(argv: list[str]) -> int:
     ensure_venv()
     try:
         if job == "demo":
-            _run(BIN / "papf-companion", "reproduce", "--out", "out/reproduce", *extra)
+            _run(BIN / "papf-companion", "demo", "--out", "out/demo", *extra)
         elif job == "test":
             _run(BIN / "ruff", "check", ".")
             _run(BIN / "python", "-m", "pytest", *extra)

@@ -276,10 +276,17 @@ def plan(
     ideal_x = f_att[0] + rep1x + rep2x
     ideal_y = f_att[1] + rep1y + rep2y
     mrep1x = mrep1y = mrep2x = mrep2y = 0.0
+    # Static obstacles win: near one, a moving term may not push the vehicle toward it.
+    yield_to_static = None
+    if n_obstacles and min_clearance < params.d_rep_m:
+        yield_to_static = _toward_static(q, closest[i_near], min_clearance, params.d_rep_m)
     if n_moving:
         mrep1x, mrep1y, mrep2x, mrep2y = _moving_repulsion(
             q, g, moving, m_closest, m_clearance, m_inside, params
         )
+        if yield_to_static is not None:
+            mrep1x, mrep1y = _yield(mrep1x, mrep1y, yield_to_static)
+            mrep2x, mrep2y = _yield(mrep2x, mrep2y, yield_to_static)
         ideal_x = ideal_x + mrep1x + mrep2x
         ideal_y = ideal_y + mrep1y + mrep2y
     heading_ideal = math.atan2(ideal_y, ideal_x)  # eq 4c, as atan2(Fy, Fx)
@@ -303,6 +310,9 @@ def plan(
     predicted = inputs.predicted
     if params.predictive and predicted is not None and len(predicted):
         mprd1x, mprd1y, mprd2x, mprd2y = _predicted_forces(q, predicted, heading_ideal, params)
+        if yield_to_static is not None:
+            mprd1x, mprd1y = _yield(mprd1x, mprd1y, yield_to_static)
+            mprd2x, mprd2y = _yield(mprd2x, mprd2y, yield_to_static)
         total_x = total_x + mprd1x + mprd2x
         total_y = total_y + mprd1y + mprd2y
     forces = ForceTerms(
@@ -374,6 +384,34 @@ def plan(
         **where,  # type: ignore[arg-type]
         forces=forces,
     ), memory
+
+
+def _toward_static(
+    q: tuple[float, float], closest: object, clearance_m: float, d_rep_m: float
+) -> tuple[float, float, float]:
+    """(unit vector from the vehicle to the nearest static obstacle, weight in [0, 1]).
+
+    The weight grows from 0 at d_rep to 1 at contact: how much of a moving term's push toward
+    the obstacle is taken away. A vessel's safety margin is a preference; a reef is not, so in
+    a channel too narrow for the full margin the boat keeps off the bank and accepts a closer
+    pass (its own repulsion from the vessel still acts along the bank and ahead).
+    """
+    cx, cy = float(closest[0]), float(closest[1])  # type: ignore[index]
+    dx, dy = cx - q[0], cy - q[1]
+    norm = math.hypot(dx, dy)
+    if norm <= 0.0:
+        return (0.0, 0.0, 0.0)
+    weight = min(1.0, max(0.0, 1.0 - clearance_m / d_rep_m))
+    return (dx / norm, dy / norm, weight)
+
+
+def _yield(fx: float, fy: float, toward: tuple[float, float, float]) -> tuple[float, float]:
+    """Remove `weight` of the force's component toward the static obstacle (if it has one)."""
+    ux, uy, weight = toward
+    along = fx * ux + fy * uy
+    if along <= 0.0 or weight <= 0.0:
+        return fx, fy
+    return fx - weight * along * ux, fy - weight * along * uy
 
 
 def _moving_repulsion(

@@ -24,6 +24,7 @@ from papf_companion.estimation.decode import (
     decode_ais_vessel,
     decode_attitude,
     decode_global_position,
+    decode_gps_quality,
     decode_gps_raw,
     decode_vfr_hud,
 )
@@ -113,6 +114,7 @@ class CompanionService:
                                   cfg.guidance.max_estimate_age_s)
         self.moving_params = MovingParams(**cfg.contacts)
         self.static = chart_obstacles(cfg)
+        self.static_raw = chart_obstacles(cfg, margin_m=0.0)
         self.status = ServiceStatus()
         self.transport: Transport | None = None
         self.frame: LocalFrame | None = LocalFrame(*cfg.origin) if cfg.origin else None
@@ -283,6 +285,9 @@ class CompanionService:
             if now - self._last_cycle_s >= 0.5 * self._period_s:
                 self.cycle(now)
         elif kind == "GPS_RAW_INT":
+            quality = decode_gps_quality(msg)
+            if self.filter is not None and not isinstance(quality, Rejected):
+                self.filter.update_quality(quality, now)
             self._position(decode_gps_raw(msg), now, "GPS_RAW_INT")
         elif kind == "ATTITUDE":
             self._heading(decode_attitude(msg), now, "ATTITUDE")
@@ -568,7 +573,15 @@ class CompanionService:
             own, (est.vx_mps, est.vy_mps), contacts, self.moving_params, self.encounters)
         inputs = PlannerInputs(own, goal, self.static, moving=picture.current,
                                predicted=picture.predicted)
-        out, self.memory = plan(inputs, self.cfg.planner, self.memory)
+        out, memory = plan(inputs, self.cfg.planner, self.memory)
+        if out.status is Status.INSIDE_OBSTACLE and self.cfg.chart.margin_m > 0:
+            # Inside the planning margin but outside the outline itself: steer out on the
+            # true outlines (their field is steep this close) rather than stop and drift.
+            raw = replace(inputs, obstacles=self.static_raw)
+            out_raw, memory_raw = plan(raw, self.cfg.planner, self.memory)
+            if out_raw.status is not Status.INSIDE_OBSTACLE:
+                out, memory = out_raw, memory_raw
+        self.memory = memory
         self._ref_heading_enu_rad = out.heading_enu_rad
         self._ref_speed_mps = out.speed_mps
         f = out.forces

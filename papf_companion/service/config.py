@@ -468,10 +468,10 @@ def waypoint_local(wp: Waypoint, frame: Any) -> tuple[float, float]:
     return frame.to_local(wp.lat_deg, wp.lon_deg)
 
 
-def chart_obstacles(cfg: ServiceConfig) -> Any:
-    """The static obstacles grown by the chart margin, as the planner's ObstacleSet."""
+def chart_obstacles(cfg: ServiceConfig, margin_m: float | None = None) -> Any:
+    """The static obstacles grown by the chart margin (or `margin_m`), as an ObstacleSet."""
     from papf_companion.planning.obstacles import ObstacleSet
 
-    m = cfg.chart.margin_m
+    m = cfg.chart.margin_m if margin_m is None else margin_m
     polys = [p.buffer(m, join_style="mitre") if m > 0 else p for p in cfg.chart.polygons]
     return ObstacleSet.from_geometries(polys, cfg.chart.names)

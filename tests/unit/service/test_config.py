@@ -1,0 +1,115 @@
+"""The service config: the shipped file loads; every bad file names the key, line and fix."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from papf_companion.cli import main
+from papf_companion.config.errors import ConfigError
+from papf_companion.service.config import chart_obstacles, load_service_config
+
+ROOT = Path(__file__).resolve().parents[3]
+SERVICE_YAML = ROOT / "config" / "service.yaml"
+
+
+def write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "service.yaml"
+    path.write_text(text)
+    return path
+
+
+BASE = """
+origin: {lat_deg: 50.78, lon_deg: -1.2}
+goals:
+  waypoints:
+    - {x_m: 0.0, y_m: 300.0}
+"""
+
+
+def test_the_shipped_config_loads_with_its_chart() -> None:
+    cfg = load_service_config(SERVICE_YAML)
+    assert cfg.connection.url == "tcp:127.0.0.1:5760"
+    assert cfg.connection.source_component == 191
+    assert cfg.guidance.rate_hz == 5.0 and cfg.planner.dt_s == pytest.approx(0.2)
+    assert cfg.chart.names == ("round_island", "crescent_reef")
+    assert cfg.origin == (50.78, -1.2)  # from the chart file's home
+    grown = chart_obstacles(cfg)
+    assert grown.polygons[0].area > cfg.chart.polygons[0].area  # grown by margin_m
+
+
+def test_connect_overrides_the_url_and_is_checked() -> None:
+    cfg = load_service_config(SERVICE_YAML, url="udpin:127.0.0.1:14550")
+    assert cfg.connection.url == "udpin:127.0.0.1:14550"
+    with pytest.raises(ConfigError, match="--connect"):
+        load_service_config(SERVICE_YAML, url="bogus:1:2:3")
+
+
+@pytest.mark.parametrize(
+    ("extra", "key", "fragment"),
+    [
+        ("guidance: {rate_hz: 0.1}\n", "guidance.rate_hz", "out of range"),
+        ("guidance: {engagement: grab}\n", "guidance.engagement", "not allowed"),
+        ("guidance: {command: thrust}\n", "guidance.command", "not allowed"),
+        ("connection: {url: 'serial'}\n", "connection.url", "serial"),
+        ("clock: {time_scale: -2}\n", "clock.time_scale", "out of range"),
+        ("telemetry: {position_hz: 5}\n", "telemetry.position_hz", "unknown key"),
+        ("contacts: {safety_margin_m: -1.0}\n", "contacts", "safety_margin_m"),
+        ("contacts: {safety_radius_m: 10}\n", "contacts.safety_radius_m", "unknown key"),
+        ("filter: {gate_chi2: -3}\n", "filter", "gate_chi2"),
+        ("planner: {k_rep: -1}\n", "planner.k_rep", "out of range"),
+        ("colour: blue\n", "colour", "unknown key"),
+    ],
+)
+def test_bad_values_name_the_key(tmp_path: Path, extra: str, key: str, fragment: str) -> None:
+    path = write(tmp_path, BASE + extra)
+    with pytest.raises(ConfigError) as err:
+        load_service_config(path)
+    assert err.value.key == key
+    assert fragment in str(err.value)
+    assert err.value.line is not None
+
+
+def test_a_goal_inside_an_obstacle_is_refused(tmp_path: Path) -> None:
+    path = write(tmp_path, BASE + """
+chart:
+  margin_m: 3.0
+  obstacles:
+    - {name: rock, circle: {x_m: 0.0, y_m: 301.0, radius_m: 4.0}}
+""")
+    with pytest.raises(ConfigError) as err:
+        load_service_config(path)
+    assert err.value.key == "goals.waypoints[0]"
+    assert "rock" in str(err.value) and "open water" in str(err.value)
+
+
+def test_local_waypoints_need_an_origin(tmp_path: Path) -> None:
+    path = write(tmp_path, "goals:\n  waypoints:\n    - {x_m: 0.0, y_m: 10.0}\n")
+    with pytest.raises(ConfigError, match="origin"):
+        load_service_config(path)
+
+
+def test_mission_goals_take_no_waypoints(tmp_path: Path) -> None:
+    cfg = load_service_config(write(tmp_path, "goals: {source: mission}\n"))
+    assert cfg.goals.source == "mission" and cfg.goals.waypoints == ()
+    path = write(tmp_path, "goals:\n  source: mission\n  waypoints: [{lat_deg: 1, lon_deg: 2}]\n")
+    with pytest.raises(ConfigError, match="source: mission"):
+        load_service_config(path)
+
+
+def test_broken_yaml_gives_the_line(tmp_path: Path) -> None:
+    path = write(tmp_path, "guidance:\n  rate_hz: 5\n   bad: [\n")
+    with pytest.raises(ConfigError) as err:
+        load_service_config(path)
+    assert err.value.line is not None
+
+
+def test_check_config_exit_codes(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["check-config", str(SERVICE_YAML)]) == 0
+    assert "ok" in capsys.readouterr().out
+    bad = write(tmp_path, BASE + "guidance: {on_exit: maybe}\n")
+    assert main(["check-config", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "guidance.on_exit" in err and "use one of hold, none" in err
+    assert main(["check-config", str(tmp_path / "missing.yaml")]) == 2
