@@ -149,9 +149,13 @@ class CompanionService:
         self.tracker = ContactTracker(ContactParams(**self.cfg.contact_tracking), frame)
 
     def _set_goals(self, goals: list[Goal]) -> None:
+        if self.goals is not None and tuple(goals) == self.goals.goals:
+            return  # the same mission again (a re-download after a reconnect): keep our place
         self.goals = GoalQueue(goals)
         self.status.goals_total = len(goals)
         self.status.goal_index = 0
+        self.status.goals_reached = 0
+        self.status.finished = False
         self.memory = PlannerMemory()
         blocked = []
         for i, g in enumerate(goals):

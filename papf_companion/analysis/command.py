@@ -1,0 +1,136 @@
+"""`papf-companion analyze LOG.tlog`: summary.json, track.png, timeseries.png, optional CSV.
+
+Every input mistake (no such file, an empty file, not a tlog, a bad scenario, an unknown --csv
+type, an output directory that cannot be written) is one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from papf_companion.analysis.defaults import LINK_GAP_S, NEAR_MISS_M
+from papf_companion.analysis.errors import LogError
+from papf_companion.config.errors import ConfigError
+
+
+def _positive_m(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of metres") from None
+    if not math.isfinite(value) or value <= 0.0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite distance > 0 m")
+    return value
+
+
+def _positive_s(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not math.isfinite(value) or value <= 0.0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite duration > 0 s")
+    return value
+
+
+def register(subparsers: Any) -> None:
+    """Add the `analyze` subcommand to the CLI's subparsers."""
+    p = subparsers.add_parser(
+        "analyze", help="analyse a MAVLink telemetry log (.tlog) from any ArduPilot vehicle",
+        description="Summarise a tlog (vehicle, firmware, modes, travel, GPS, link, guided "
+        "tracking, clearances and CPAs) into DIR/summary.json with a track and a time-series "
+        "figure.")
+    p.add_argument("log", help="the .tlog file")
+    p.add_argument("--scenario", help="chart or simulator scenario YAML with the obstacles")
+    p.add_argument("--events", help="the service's event log (JSON lines)")
+    p.add_argument("--out", help="output directory (default: out/analyze/<log name>)")
+    p.add_argument("--csv", metavar="TYPES",
+                   help="also write DIR/messages.csv of these comma-separated message types")
+    p.add_argument("--near-miss-m", type=_positive_m, default=NEAR_MISS_M,
+                   help=f"near-miss distance in metres (default {NEAR_MISS_M:g})")
+    p.add_argument("--link-gap-s", type=_positive_s, default=LINK_GAP_S,
+                   help="silence beyond the usual heartbeat interval that counts as a link gap "
+                   f"(default {LINK_GAP_S:g} s)")
+    p.add_argument("--no-figures", action="store_true", help="write summary.json only")
+    p.add_argument("--no-progress", action="store_true", help="never draw a progress bar")
+    p.set_defaults(func=run)
+
+
+SIGNIFICANT_DIGITS = 10
+"""Enough for 1 cm in latitude and 1 us in a day-long log, without float noise."""
+
+
+def clean_json(value: Any) -> Any:
+    """JSON-safe: numpy scalars to Python, NaN and infinities to null, floats to 10 digits."""
+    if isinstance(value, dict):
+        return {str(k): clean_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [clean_json(v) for v in value]
+    if hasattr(value, "item") and not isinstance(value, int | float | str):
+        value = value.item()  # a numpy scalar
+    if isinstance(value, float):
+        return float(f"{value:.{SIGNIFICANT_DIGITS}g}") if math.isfinite(value) else None
+    return value
+
+
+def _run(args: argparse.Namespace) -> int:
+    from papf_companion.analysis.csv_export import parse_types, write_csv
+    from papf_companion.analysis.events import read_events
+    from papf_companion.analysis.progress import ProgressBar
+    from papf_companion.analysis.report import human_summary
+    from papf_companion.analysis.summary import WANTED_TYPES, analyze
+    from papf_companion.analysis.tlog import read_tlog
+
+    csv_types = parse_types(args.csv) if args.csv else []
+    chart = None
+    if args.scenario:
+        from papf_companion.chart import load_chart
+
+        chart = load_chart(args.scenario)
+    events = read_events(args.events) if args.events else None
+    log = Path(args.log)
+    out = Path(args.out) if args.out else Path("out") / "analyze" / log.stem
+    bar = None
+    if not args.no_progress and sys.stderr.isatty():
+        bar = ProgressBar(sys.stderr, f"reading {log.name}")
+    try:
+        scan = read_tlog(log, (*WANTED_TYPES, *csv_types), bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    result = analyze(scan, file_name=log.name, chart=chart, events=events,
+                     near_miss_m=args.near_miss_m, link_gap_s=args.link_gap_s)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        written = [out / "summary.json"]
+        text = json.dumps(clean_json(result.summary), indent=1, allow_nan=False)
+        (out / "summary.json").write_text(text + "\n", encoding="utf-8")
+        if not args.no_figures:
+            from papf_companion.analysis.figures import plot_timeseries, plot_track
+
+            title = log.name
+            plot_track(result, f"{title}: track", out / "track.png")
+            plot_timeseries(result, f"{title}: heading and speed", out / "timeseries.png")
+            written += [out / "track.png", out / "timeseries.png"]
+        if csv_types:
+            write_csv(scan, csv_types, out / "messages.csv")
+            written.append(out / "messages.csv")
+    except OSError as exc:
+        raise LogError(f"{out}: cannot write the results ({exc.strerror or exc})") from None
+    print(human_summary(result.summary))
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def run(args: argparse.Namespace) -> int:
+    """The `analyze` command; exit status 0, or 2 with one line on stderr for bad input."""
+    try:
+        return _run(args)
+    except (LogError, ConfigError) as exc:
+        print(f"papf-companion: error: {exc}", file=sys.stderr)
+        return 2

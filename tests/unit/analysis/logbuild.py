@@ -1,0 +1,132 @@
+"""Reading tlogs the plain pymavlink way, and building small tlogs byte by byte in tests.
+
+The reference reading is exactly what a pymavlink user gets: `mavutil.mavlink_connection(path)`
+iterated with `recv_match(blocking=False)` to the end, with the MAVLink 2 ardupilotmega dialect
+(what `mavlogdump.py` selects).
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+from collections import Counter
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+TLOG_DIR = Path(__file__).resolve().parents[3] / ".." / "shared" / "data" / "tlogs"
+SHARED_LOGS = sorted(p.name for p in TLOG_DIR.glob("*.tlog"))
+KEPT_TYPES = frozenset({
+    "HEARTBEAT", "GLOBAL_POSITION_INT", "GPS_RAW_INT", "ATTITUDE", "STATUSTEXT", "AIS_VESSEL",
+    "SET_ATTITUDE_TARGET", "SET_POSITION_TARGET_GLOBAL_INT", "PARAM_VALUE", "AUTOPILOT_VERSION",
+    "NAV_CONTROLLER_OUTPUT",
+})
+"""Types whose pymavlink objects the reference keeps for value checks."""
+T0_US = 1_700_000_000_000_000
+
+
+@contextmanager
+def mavlink2_dialect() -> Iterator[None]:
+    """pymavlink's module-level dialect switched to MAVLink 2 ardupilotmega, then restored."""
+    old_env = os.environ.get("MAVLINK20")
+    old_module, old_name = mavutil.mavlink, mavutil.current_dialect
+    os.environ["MAVLINK20"] = "1"
+    mavutil.set_dialect("ardupilotmega")
+    try:
+        yield
+    finally:
+        if old_env is None:
+            os.environ.pop("MAVLINK20", None)
+        else:
+            os.environ["MAVLINK20"] = old_env
+        mavutil.mavlink, mavutil.current_dialect = old_module, old_name
+
+
+@dataclass
+class Reference:
+    counts: Counter[str] = field(default_factory=Counter)
+    bad_reasons: Counter[str] = field(default_factory=Counter)
+    kept: dict[str, list[Any]] = field(default_factory=dict)
+
+    def of(self, name: str) -> list[Any]:
+        return self.kept.get(name, [])
+
+
+def pymavlink_read(path: Path) -> Reference:
+    """The plain pymavlink iteration over a tlog."""
+    ref = Reference()
+    with mavlink2_dialect():
+        conn = mavutil.mavlink_connection(str(path))
+        try:
+            while True:
+                msg = conn.recv_match(blocking=False)
+                if msg is None:
+                    break
+                kind = msg.get_type()
+                if kind == "BAD_DATA":
+                    ref.bad_reasons[msg.reason] += 1
+                    continue
+                ref.counts[kind] += 1
+                if kind in KEPT_TYPES:
+                    ref.kept.setdefault(kind, []).append(msg)
+        finally:
+            conn.close()
+    return ref
+
+
+# --- building tlogs in tests ---------------------------------------------------------------
+def packer(system: int = 1, component: int = 1) -> mavlink.MAVLink:
+    return mavlink.MAVLink(None, srcSystem=system, srcComponent=component)
+
+
+def record(frame: bytes, t_us: int) -> bytes:
+    """One tlog record: big-endian microseconds, then the frame."""
+    return struct.pack(">Q", t_us) + frame
+
+
+def heartbeat(mav: mavlink.MAVLink, custom_mode: int = 0, armed: bool = False,
+              mav_type: int = mavlink.MAV_TYPE_SURFACE_BOAT, v1: bool = False) -> bytes:
+    base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    if armed:
+        base |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    msg = mavlink.MAVLink_heartbeat_message(mav_type, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, base,
+                                            custom_mode, mavlink.MAV_STATE_ACTIVE, 3)
+    return bytes(msg.pack(mav, force_mavlink1=v1))
+
+
+def position(mav: mavlink.MAVLink, t_ms: int, lat_deg: float, lon_deg: float,
+             vn_mps: float = 0.0, ve_mps: float = 0.0, hdg_cdeg: int = 0) -> bytes:
+    msg = mavlink.MAVLink_global_position_int_message(
+        t_ms, round(lat_deg * 1e7), round(lon_deg * 1e7), 0, 0, round(vn_mps * 100),
+        round(ve_mps * 100), 0, hdg_cdeg)
+    return bytes(msg.pack(mav))
+
+
+def attitude(mav: mavlink.MAVLink, t_ms: int, yaw_ned_rad: float) -> bytes:
+    msg = mavlink.MAVLink_attitude_message(t_ms, 0.0, 0.0, yaw_ned_rad, 0.0, 0.0, 0.0)
+    return bytes(msg.pack(mav))
+
+
+def simple_log(seconds: int = 10, rate_hz: int = 5, with_position: bool = True) -> bytes:
+    """A clean boat log: 1 Hz heartbeats (GUIDED, armed), ATTITUDE and optionally positions.
+
+    Vehicle time runs at the wall clock; the boat heads east at 1 m/s from 50 N, 1 W.
+    """
+    mav = packer()
+    out = bytearray()
+    for i in range(seconds * rate_hz):
+        t_ms = 1000 + i * 1000 // rate_hz
+        t_us = T0_US + t_ms * 1000
+        if i % rate_hz == 0:
+            out += record(heartbeat(mav, custom_mode=15, armed=True), t_us)
+        out += record(attitude(mav, t_ms, 1.5707963), t_us + 10)
+        if with_position:
+            east_m = t_ms / 1000.0
+            lon = -1.0 + east_m / (111_320.0 * 0.6427876)
+            out += record(position(mav, t_ms, 50.0, lon, 0.0, 1.0, 9000), t_us + 20)
+    return bytes(out)

@@ -1,0 +1,38 @@
+"""The lean reader against pymavlink on every real log: counts, bad data and decoded values."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import pytest
+from unit.analysis.logbuild import KEPT_TYPES, SHARED_LOGS, TLOG_DIR
+
+from papf_companion.analysis.tlog import BAD_PREFIX, read_tlog
+
+
+def test_every_shared_log_is_there() -> None:
+    assert len(SHARED_LOGS) >= 5
+
+
+@pytest.mark.parametrize("name", SHARED_LOGS)
+def test_counts_and_bad_data_equal_pymavlink(name: str, reference) -> None:
+    ref = reference(name)
+    scan = read_tlog(TLOG_DIR / name, sorted(KEPT_TYPES))
+    assert scan.counts == dict(ref.counts)
+    assert scan.message_total == sum(ref.counts.values())
+    mine = Counter(scan.bad_reasons)
+    if scan.bad_data.get(BAD_PREFIX):
+        mine["Bad prefix"] = scan.bad_data[BAD_PREFIX]
+    assert mine == ref.bad_reasons
+
+
+@pytest.mark.parametrize("name", SHARED_LOGS)
+def test_decoded_values_equal_pymavlink(name: str, reference) -> None:
+    ref = reference(name)
+    scan = read_tlog(TLOG_DIR / name, sorted(KEPT_TYPES))
+    for kind in KEPT_TYPES:
+        expected = [(m._timestamp, m.get_srcSystem(), m.get_srcComponent(), m.to_dict())
+                    for m in ref.of(kind)]
+        got = [(m._timestamp, m.get_srcSystem(), m.get_srcComponent(), m.to_dict())
+               for m in scan.of(kind)]
+        assert got == expected, kind
