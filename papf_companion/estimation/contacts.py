@@ -263,34 +263,40 @@ class ContactTracker:
 
     def tracks(self, now_s: float) -> list[ContactTrack]:
         """Every live contact predicted to now_s, by MMSI; expired ones are left out."""
-        p = self.params
         out = []
         for mmsi in sorted(self._tracks):
-            track = self._tracks[mmsi]
-            if self._expired(track, now_s):
-                continue
-            x, cov = track.filter.predicted(now_s)
-            vx, vy = float(x[IVX]), float(x[IVY])
-            reported = track.length_m is not None and track.beam_m is not None
-            out.append(ContactTrack(
-                mmsi=mmsi,
-                name=track.name,
-                x_m=float(x[IX]),
-                y_m=float(x[IY]),
-                vx_mps=vx,
-                vy_mps=vy,
-                speed_mps=math.hypot(vx, vy),
-                course_enu_rad=math.atan2(vy, vx),
-                heading_enu_rad=track.heading_enu_rad,
-                length_m=track.length_m if track.length_m is not None else p.default_length_m,
-                beam_m=track.beam_m if track.beam_m is not None else p.default_beam_m,
-                pos_std_m=position_std_m(cov),
-                age_s=max(0.0, now_s - track.last_report_t_s),
-                n_reports=track.n_reports,
-                nav_status=track.nav_status,
-                dimensions_reported=reported,
-            ))
+            one = self.track(mmsi, now_s)
+            if one is not None:
+                out.append(one)
         return out
+
+    def track(self, mmsi: int, now_s: float) -> ContactTrack | None:
+        """One live contact predicted to now_s (None if unknown or expired)."""
+        p = self.params
+        track = self._tracks.get(mmsi)
+        if track is None or self._expired(track, now_s):
+            return None
+        x, cov = track.filter.predicted(now_s)
+        vx, vy = float(x[IVX]), float(x[IVY])
+        reported = track.length_m is not None and track.beam_m is not None
+        return ContactTrack(
+            mmsi=mmsi,
+            name=track.name,
+            x_m=float(x[IX]),
+            y_m=float(x[IY]),
+            vx_mps=vx,
+            vy_mps=vy,
+            speed_mps=math.hypot(vx, vy),
+            course_enu_rad=math.atan2(vy, vx),
+            heading_enu_rad=track.heading_enu_rad,
+            length_m=track.length_m if track.length_m is not None else p.default_length_m,
+            beam_m=track.beam_m if track.beam_m is not None else p.default_beam_m,
+            pos_std_m=position_std_m(cov),
+            age_s=max(0.0, now_s - track.last_report_t_s),
+            n_reports=track.n_reports,
+            nav_status=track.nav_status,
+            dimensions_reported=reported,
+        )
 
     def expire(self, now_s: float) -> list[int]:
         """Drop contacts not heard within their expiry time; returns their MMSIs."""

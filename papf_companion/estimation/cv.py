@@ -3,22 +3,21 @@
 Own ship and every contact share this model: state (x, vx, y, vy), random acceleration as
 process noise (one 2x2 block per axis) and position (+ optional velocity) measurements. Two
 noise models, because the update intervals differ by three orders of magnitude:
-- `discrete_accel_noise` (`Q_discrete_white_noise`): an acceleration constant over each step,
-  right for the own ship's steady 5-10 Hz fixes;
-- `continuous_accel_noise` (`Q_continuous_white_noise`): white acceleration, velocity variance
-  growing linearly with time, right for AIS contacts reporting every 2 s to 3 min. (The
-  discrete model there would let a moored vessel's velocity wander by accel x 180 s.)
+- `discrete_accel_noise` (filterpy's `Q_discrete_white_noise`): an acceleration constant over
+  each step, right for the own ship's steady 5-10 Hz fixes;
+- `continuous_accel_noise` (filterpy's `Q_continuous_white_noise`): white acceleration,
+  velocity variance growing linearly with time, right for AIS contacts reporting every 2 s
+  to 3 min. (The discrete model there would let a moored vessel's velocity wander by
+  accel x 180 s.)
 The state order is declared once, in `STATE`; the rest of the package asks for named indices.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from collections.abc import Callable
 
 import numpy as np
-from filterpy.common import Q_continuous_white_noise, Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
 
 STATE = ("x_m", "vx_mps", "y_m", "vy_mps")
@@ -36,37 +35,47 @@ H_POSITION_VELOCITY = np.array(
 
 def transition(dt_s: float) -> np.ndarray:
     """F for a constant-velocity step of dt_s, in STATE order."""
-    return np.kron(np.eye(2), np.array([[1.0, dt_s], [0.0, 1.0]]))
+    f = np.eye(len(STATE))
+    f[IX, IVX] = dt_s
+    f[IY, IVY] = dt_s
+    return f
 
 
 NoiseModel = Callable[[float], np.ndarray]
 """dt_s -> Q (in STATE order)."""
 
 
-def _read_only(q: np.ndarray) -> np.ndarray:
-    q = np.array(q, dtype=float)
-    q.setflags(write=False)
+def _per_axis(pos_var: float, cross: float, vel_var: float) -> np.ndarray:
+    q = np.zeros((len(STATE), len(STATE)))
+    for ip, iv in ((IX, IVX), (IY, IVY)):
+        q[ip, ip] = pos_var
+        q[ip, iv] = q[iv, ip] = cross
+        q[iv, iv] = vel_var
     return q
 
 
+# The two Q's below are filterpy's Q_discrete_white_noise / Q_continuous_white_noise
+# (dim=2, block_size=2, order_by_dim=True) in closed form: filterpy builds them through
+# scipy's block_diag (~40 us each), and the service predicts every contact every cycle with a
+# dt that never repeats. tests/unit/estimation/test_cv.py checks them against filterpy.
 def discrete_accel_noise(accel_std_mps2: float) -> NoiseModel:
     """Q for an acceleration constant over each step, 1 sigma per axis."""
-    # Cached by dt: telemetry stamped in whole milliseconds repeats the same steps, and
-    # filterpy builds each Q through scipy's block_diag (~0.1 ms).
-    @functools.lru_cache(maxsize=256)
+    var = accel_std_mps2**2
+
     def q(dt_s: float) -> np.ndarray:
-        return _read_only(Q_discrete_white_noise(
-            dim=2, dt=dt_s, var=accel_std_mps2**2, block_size=2, order_by_dim=True))
+        dt2 = dt_s * dt_s
+        return _per_axis(0.25 * dt2 * dt2 * var, 0.5 * dt2 * dt_s * var, dt2 * var)
 
     return q
 
 
 def continuous_accel_noise(accel_psd_m2ps3: float) -> NoiseModel:
     """Q for white acceleration of the given spectral density per axis (m^2/s^3)."""
-    @functools.lru_cache(maxsize=256)
+    psd = accel_psd_m2ps3
+
     def q(dt_s: float) -> np.ndarray:
-        return _read_only(Q_continuous_white_noise(
-            dim=2, dt=dt_s, spectral_density=accel_psd_m2ps3, block_size=2, order_by_dim=True))
+        dt2 = dt_s * dt_s
+        return _per_axis(dt2 * dt_s / 3.0 * psd, 0.5 * dt2 * psd, dt_s * psd)
 
     return q
 
@@ -164,6 +173,13 @@ class ConstantVelocityFilter:
 
 
 def position_std_m(covariance: np.ndarray) -> float:
-    """1-sigma position uncertainty along the worst horizontal direction."""
-    block = covariance[np.ix_(POSITION, POSITION)]
-    return float(math.sqrt(max(0.0, float(np.max(np.linalg.eigvalsh(block))))))
+    """1-sigma position uncertainty along the worst horizontal direction.
+
+    The larger eigenvalue of the 2x2 position block, in closed form.
+    """
+    a = float(covariance[IX, IX])
+    c = float(covariance[IY, IY])
+    b = float(covariance[IX, IY])
+    half = 0.5 * (a - c)
+    largest = 0.5 * (a + c) + math.sqrt(half * half + b * b)
+    return math.sqrt(max(0.0, largest))

@@ -136,6 +136,7 @@ class CompanionService:
         self._done = asyncio.Event()
         self._guid_timeout_warned = False
         self._rejected_counts: dict[str, int] = {}
+        self._has_steered = False
         if self.frame is not None:
             self._make_estimators(self.frame)
         if cfg.goals.source == "config" and self.frame is not None:
@@ -330,26 +331,28 @@ class CompanionService:
         self._filter_result("AIS_VESSEL", result, mmsi=sample.mmsi)
         if not result.accepted:
             return
-        self._log_contact(sample.mmsi, now)
+        self._log_contact(sample, now)
 
-    def _log_contact(self, mmsi: int, now: float) -> None:
-        assert self.tracker is not None and self.frame is not None
+    def _log_contact(self, sample: Any, now: float) -> None:
+        """One `contact` event per accepted report: the report's own lat/lon, the track's
+        velocity, and CPA/TCPA against the own-ship estimate."""
+        assert self.tracker is not None
+        track = self.tracker.track(sample.mmsi, now)
+        if track is None:
+            return
         est = self.filter.estimate(now) if self.filter is not None else None
-        for track in self.tracker.tracks(now):
-            if track.mmsi != mmsi:
-                continue
-            lat, lon = self.frame.to_geodetic(track.x_m, track.y_m)
-            cpa = tcpa = None
-            if est is not None:
-                cpa, tcpa = cpa_tcpa((est.x_m, est.y_m), (est.vx_mps, est.vy_mps),
-                                     (track.x_m, track.y_m), (track.vx_mps, track.vy_mps))
-            self._event("contact", mmsi=mmsi, name=track.name, lat_deg=round(lat, 8),
-                        lon_deg=round(lon, 8), x_m=round(track.x_m, 2), y_m=round(track.y_m, 2),
-                        speed_mps=round(track.speed_mps, 3),
-                        course_deg=round(math.degrees(track.course_enu_rad), 2),
-                        length_m=track.length_m, beam_m=track.beam_m,
-                        cpa_m=None if cpa is None else round(cpa, 2),
-                        tcpa_s=None if tcpa is None else round(tcpa, 2))
+        cpa = tcpa = None
+        if est is not None:
+            cpa, tcpa = cpa_tcpa((est.x_m, est.y_m), (est.vx_mps, est.vy_mps),
+                                 (track.x_m, track.y_m), (track.vx_mps, track.vy_mps))
+        self._event("contact", mmsi=sample.mmsi, name=track.name,
+                    lat_deg=round(sample.lat_deg, 8), lon_deg=round(sample.lon_deg, 8),
+                    x_m=round(track.x_m, 2), y_m=round(track.y_m, 2),
+                    speed_mps=round(track.speed_mps, 3),
+                    course_deg=round(math.degrees(track.course_enu_rad), 2),
+                    length_m=track.length_m, beam_m=track.beam_m,
+                    cpa_m=None if cpa is None else round(cpa, 2),
+                    tcpa_s=None if tcpa is None else round(tcpa, 2))
 
     def _filter_result(self, source: str, result: Any, **extra: Any) -> None:
         """Log what a filter refused (gated jumps, resets); stand-by sources are not news."""
@@ -383,6 +386,7 @@ class CompanionService:
             if operator:
                 self.safety.reset_latch()
                 self._ref_heading_enu_rad = None
+                self._has_steered = False
         elif isinstance(event, ev.ArmedChanged):
             self.status.armed = event.armed
             self._event("armed", armed=event.armed)
@@ -503,61 +507,70 @@ class CompanionService:
                 self._event("contact_lost", mmsi=mmsi)
         if est is not None:
             st.x_m, st.y_m, st.speed_mps = est.x_m, est.y_m, est.speed_mps
-            if now - self._last_estimate_log_s >= self.cfg.logs.estimate_every_s:
-                self._last_estimate_log_s = now
-                assert self.frame is not None
-                lat, lon = self.frame.to_geodetic(est.x_m, est.y_m)
-                self._event("estimate", x_m=round(est.x_m, 3), y_m=round(est.y_m, 3),
-                            lat_deg=round(lat, 8), lon_deg=round(lon, 8),
-                            heading_deg=round(math.degrees(est.heading_enu_rad), 2),
-                            speed_mps=round(est.speed_mps, 3), pos_std_m=round(est.pos_std_m, 3),
-                            position_age_s=round(est.position_age_s, 3), valid=est.valid,
-                            reason=est.reason)
+        try:
+            self._decide_and_steer(now, est)
+        finally:
+            self._log_estimate(now, est)  # after the target has gone: not on its latency path
+            self._report()
+
+    def _decide_and_steer(self, now: float, est: Any) -> None:
+        st = self.status
         cause = self.safety.check_inputs(
             st.link_up,
             est is not None and est.valid,
             est.position_age_s if est is not None else math.inf,
             est.reason if est is not None else "no position yet",
         )
-        if not cause and self.link.params.get("WP_SPEED") is None:
-            cause = "WP_SPEED not read yet"
         in_guided = st.mode == GUIDED
+        # HOLD is ours to ask for only while we are the ones steering this vehicle: a vehicle
+        # found in GUIDED when we start, before we ever commanded it, is left alone.
+        ours = in_guided and self._has_steered
         goal = self.goals.current if self.goals is not None else None
-        ready = not cause and goal is not None
+        wp_speed_known = self.link.params.get("WP_SPEED") is not None
+        ready = not cause and goal is not None and wp_speed_known
         decision = self.engagement.decide(st.mode, st.armed, now, ready,
                                           failsafe=bool(self.safety.cause))
         self._request(decision, now)
-        if not decision.steer or goal is None or st.finished:
+        if not decision.steer or goal is None or st.finished or not wp_speed_known:
             st.engaged = False
             # A cause that appears while not steering is still an episode worth reporting,
             # but a vehicle outside GUIDED is the operator's: never ask it for HOLD.
-            self._safety(now, cause if (in_guided and st.armed) else "", in_guided)
+            self._safety(now, cause if (in_guided and st.armed) else "", ours)
             self._ref_heading_enu_rad = None
-            self._report()
             return
         if cause:
             st.engaged = False
-            self._safety(now, cause, in_guided)
+            self._safety(now, cause, ours)
             self._ref_heading_enu_rad = None
-            self._report()
             return
         assert est is not None
         out = self._plan(est, goal, now)
         st.planner_status = out.status.value
         if out.status is Status.REACHED:
             self._goal_reached(now)
-            self._report()
             return
         planner_cause = self.safety.planner_cause(out.status.value, out.reason)
         if planner_cause:
             st.engaged = False
-            self._safety(now, planner_cause, in_guided)
-            self._report()
+            self._safety(now, planner_cause, ours or in_guided)
             return
         self._safety(now, "", in_guided)
         st.engaged = True
+        self._has_steered = True
         self._command(out.heading_enu_rad, out.speed_mps)
-        self._report()
+
+    def _log_estimate(self, now: float, est: Any) -> None:
+        if est is None or now - self._last_estimate_log_s < self.cfg.logs.estimate_every_s:
+            return
+        self._last_estimate_log_s = now
+        assert self.frame is not None
+        lat, lon = self.frame.to_geodetic(est.x_m, est.y_m)
+        self._event("estimate", x_m=round(est.x_m, 3), y_m=round(est.y_m, 3),
+                    lat_deg=round(lat, 8), lon_deg=round(lon, 8),
+                    heading_deg=round(math.degrees(est.heading_enu_rad), 2),
+                    speed_mps=round(est.speed_mps, 3), pos_std_m=round(est.pos_std_m, 3),
+                    position_age_s=round(est.position_age_s, 3), valid=est.valid,
+                    reason=est.reason)
 
     def _plan(self, est: Any, goal: Goal, now: float) -> Any:
         """Build the planner's inputs (own ship on the heading reference), plan, log."""
@@ -631,6 +644,7 @@ class CompanionService:
         if nxt is None:
             self.status.finished = True
             self.status.engaged = False
+            self._has_steered = False
             self._event("finished", goals_reached=self.status.goals_reached)
             if self.cfg.guidance.at_last_goal == "hold":
                 self._request_hold(now, "last goal reached")

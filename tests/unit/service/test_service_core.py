@@ -174,3 +174,16 @@ def test_link_loss_stops_steering(service) -> None:
     assert any(e["reason"] == "link lost" for e in svc.status.failsafe_events) or any(
         "old" in e["reason"] for e in svc.status.failsafe_events)
     assert not svc.link.connected
+
+
+def test_a_vehicle_found_in_guided_is_not_put_in_hold_before_we_ever_steered(service) -> None:
+    svc, sent, wall = service
+    # GUIDED + armed from the first heartbeat, positions flowing, parameters not yet read
+    for i in range(10):
+        feed(svc, wall, 1.0 + 0.2 * i, 0.4 * i)
+    assert targets(sent) == [] and hold_requests(sent) == []
+    svc.on_message(param("WP_SPEED", 2.0))
+    for i in range(10, 20):
+        feed(svc, wall, 1.0 + 0.2 * i, 0.4 * i)
+    assert len(targets(sent)) >= 8
+    assert hold_requests(sent) == []
