@@ -24,7 +24,7 @@ import numpy as np
 from pymavlink import quaternion
 
 from papf_companion.analysis.track import HeadingSeries, Track, compass_deg_to_enu_rad
-from papf_companion.planning.angles import wrap_pi, wrap_pi_array
+from papf_companion.analysis.angles import wrap_pi, wrap_pi_array
 
 GUIDED = "GUIDED"
 NAVIGATING_MODES = frozenset({"AUTO", "GUIDED", "RTL", "SMART_RTL"})
@@ -38,6 +38,11 @@ SPEED_SAME_MPS = 0.05
 NAV_BEARING_UNUSED_SHARE = 0.9
 ONSET_SHARE = 0.1
 """A response starts when the vehicle has covered 10 % of a step and reaches it within 10 %."""
+MAX_LAG_S = 5.0
+LAG_STEP_S = 0.05
+"""Shifts tried when the command has no steps: 0 to 5 s in 50 ms."""
+LAG_BY_STEPS = "step onsets"
+LAG_BY_SHIFT = "least-error shift"
 
 # SET_ATTITUDE_TARGET type_mask bits
 ATT_IGNORE_YAW_RATE = 4
@@ -206,11 +211,67 @@ def _med_max(values: list[float]) -> dict[str, float] | None:
     return {"median": float(np.median(values)), "max": float(np.max(values))}
 
 
+def _command_at(hold_list: Sequence[Hold], t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(mask of t_s inside a hold, the commanded value there)."""
+    inside = np.zeros(len(t_s), dtype=bool)
+    value = np.zeros(len(t_s))
+    for h in hold_list:
+        m = (t_s >= h.start_t_s) & (t_s < h.end_t_s)
+        inside |= m
+        value[m] = h.value
+    return inside, value
+
+
+def best_shift(
+    hold_list: Sequence[Hold], t_ach: np.ndarray, v_ach: np.ndarray, angular: bool,
+    min_change: float,
+) -> float | None:
+    """The delay (0 to 5 s) by which the achieved series best follows the command.
+
+    For commands that change smoothly (a planner's stream of small corrections) there is no
+    step to time, but the achieved series still trails the command: the shift of it that
+    minimises the mean squared tracking error is the lag. None when the command changes by
+    less than `min_change` in all (nothing to line up) or the best shift is the longest tried
+    (the lag, if any, is longer).
+    """
+    change = 0.0
+    for a, b in zip(hold_list, hold_list[1:], strict=False):
+        diff = wrap_pi(b.value - a.value) if angular else b.value - a.value
+        change += abs(diff)
+    if change < min_change or t_ach.size < 2:
+        return None
+    inside, cmd = _command_at(hold_list, t_ach)
+    inside &= t_ach + MAX_LAG_S <= t_ach[-1]
+    if inside.sum() < 2:
+        return None
+    t, c = t_ach[inside], cmd[inside]
+    shifts = np.arange(0.0, MAX_LAG_S + LAG_STEP_S / 2, LAG_STEP_S)
+    cost = np.empty(len(shifts))
+    for k, shift in enumerate(shifts):
+        err = _interp(t + shift, t_ach, v_ach, angular) - c
+        if angular:
+            err = wrap_pi_array(err)
+        cost[k] = float(np.mean(err * err))
+    k = int(np.argmin(cost))
+    if k == len(shifts) - 1:
+        return None
+    if 0 < k:  # a parabola through the three costs around the minimum
+        a, b, c2 = cost[k - 1], cost[k], cost[k + 1]
+        curve = a - 2.0 * b + c2
+        if curve > 0.0:
+            return float(shifts[k] + 0.5 * LAG_STEP_S * (a - c2) / curve)
+    return float(shifts[k])
+
+
 def compare(
     hold_list: Sequence[Hold], t_ach: np.ndarray, v_ach: np.ndarray, angular: bool,
     step_min: float, scale: float, unit: str,
 ) -> dict[str, Any] | None:
-    """Error statistics over the commanded stretches and the response to each step."""
+    """Error statistics over the commanded stretches, the response to each step and the lag.
+
+    The lag is the median step delay when the command has steps, else `best_shift`; the
+    summary names the method.
+    """
     if not hold_list or t_ach.size < 2:
         return None
     errors = []
@@ -247,13 +308,18 @@ def compare(
         else:
             unreached += 1
     all_err = np.concatenate(errors) if errors else np.zeros(0)
+    lag: float | None = float(np.median(delays)) if delays else None
+    method = LAG_BY_STEPS if delays else None
+    if lag is None:
+        lag = best_shift(hold_list, t_ach, v_ach, angular, step_min)
+        method = LAG_BY_SHIFT if lag is not None else None
     return {
         "samples": int(all_err.size),
         "commanded_s": float(sum(h.end_t_s - h.start_t_s for h in hold_list)),
         "error": _error_stats(all_err, scale, unit),
         "response": {"steps": steps, "responded": len(delays), "reached": len(reaches),
                      "unreached": unreached, "delay_s": _med_max(delays),
-                     "reach_s": _med_max(reaches)},
+                     "reach_s": _med_max(reaches), "lag_s": lag, "lag_method": method},
     }
 
 

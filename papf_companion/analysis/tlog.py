@@ -17,6 +17,8 @@ pure: bytes in, counts and messages out; progress is reported through a callback
 from __future__ import annotations
 
 import mmap
+import os
+import stat
 import struct
 from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
@@ -38,6 +40,10 @@ TIMESTAMP_BYTES = 8
 PLAUSIBLE_STEP_S = 3 * 24 * 60 * 60
 """After damage a timestamp further than this from the last good one is not trusted (as
 pymavlink's `scan_timestamp`: slide forward a byte at a time until one is)."""
+SCALAR_WINDOWS = 64
+"""Stamps tried one by one after damage before switching to blocks (most junk is short)."""
+BLOCK_MIN_BYTES = 4096
+BLOCK_MAX_BYTES = 1 << 20
 MIN_DECODED_SHARE = 0.01
 """A file where under 1 % of the bytes decode as good MAVLink frames is not a tlog."""
 PROGRESS_EVERY_FRAMES = 8192
@@ -95,6 +101,8 @@ class TlogScan:
     truncated_tail_bytes: int = 0
     timestamp_rescans: int = 0
     """Times the timestamp after damage was implausible and the reader slid forward."""
+    timestamp_scan_bytes: int = 0
+    """Bytes slid over by those scans: read as nothing, not even as junk (as pymavlink)."""
     frames_v1: int = 0
     frames_v2: int = 0
     signed_frames: int = 0
@@ -240,17 +248,21 @@ class _Reader:
             self.pos = self.n  # a short read consumes what is left
             return
         t = _TS.unpack_from(data, pos)[0] * 1e-6
-        pos += TIMESTAMP_BYTES
         last = self.last_good_ts
         if self.last_bad and last is not None and abs(t - last) > PLAUSIBLE_STEP_S:
+            # pymavlink slides its 8-byte window forward a byte at a time until the stamp is
+            # plausible (or the file ends); the bytes slid over are read as nothing at all.
             self.scan.timestamp_rescans += 1
-            window = bytearray(data[pos - TIMESTAMP_BYTES : pos])
-            while abs(t - last) > PLAUSIBLE_STEP_S and pos < self.n:
-                del window[0]
-                window.append(data[pos])
-                pos += 1
-                t = _TS.unpack(window)[0] * 1e-6
-        self.pos = pos
+            found = next_plausible_stamp(data, pos + 1, last)
+            if found is None:
+                self.scan.timestamp_scan_bytes += self.n - pos
+                self.pos = self.n
+                self.ts = _TS.unpack_from(data, self.n - TIMESTAMP_BYTES)[0] * 1e-6
+                return
+            self.scan.timestamp_scan_bytes += found - pos
+            pos = found
+            t = _TS.unpack_from(data, pos)[0] * 1e-6
+        self.pos = pos + TIMESTAMP_BYTES
         self.ts = t
 
     def step(self) -> bool:
@@ -318,6 +330,39 @@ class _Reader:
                 return True
             if not chunk:
                 return False
+
+
+def next_plausible_stamp(data: Any, first: int, last_s: float) -> int | None:
+    """The first offset >= `first` whose 8 bytes are a stamp within 3 days of `last_s`.
+
+    Exactly pymavlink's test (`abs(t - last) > 3 days` on the stamp in seconds); a few windows
+    are tried one by one, then whole blocks at once with numpy, so that megabytes of junk
+    (a log padded with zeros) take milliseconds rather than a Python loop per byte.
+    """
+    n = len(data)
+    end = n - TIMESTAMP_BYTES + 1  # one past the last window start
+    s = first
+    for s in range(first, min(first + SCALAR_WINDOWS, end)):
+        if abs(_TS.unpack_from(data, s)[0] * 1e-6 - last_s) <= PLAUSIBLE_STEP_S:
+            return s
+    if s + 1 >= end:
+        return None
+    import numpy as np  # only a badly damaged log gets here
+
+    start, block = s + 1, BLOCK_MIN_BYTES
+    while start < end:
+        stop = min(start + block, end)
+        raw = np.frombuffer(data[start : stop + TIMESTAMP_BYTES - 1], dtype=np.uint8)
+        count = stop - start
+        stamp = np.zeros(count, dtype=np.uint64)
+        for k in range(TIMESTAMP_BYTES):
+            stamp = (stamp << np.uint64(8)) | raw[k : k + count].astype(np.uint64)
+        hits = np.flatnonzero(np.abs(stamp.astype(np.float64) * 1e-6 - last_s)
+                              <= PLAUSIBLE_STEP_S)
+        if hits.size:
+            return start + int(hits[0])
+        start, block = stop, min(block * 4, BLOCK_MAX_BYTES)
+    return None
 
 
 def _opening_index_state(data: Any) -> _Reader:
@@ -399,8 +444,14 @@ def read_tlog(
     """Scan a tlog file; LogError if it is missing, empty or not a tlog at all."""
     p = Path(path)
     try:
+        mode = p.stat().st_mode  # before opening: opening a FIFO would wait for a writer
+        if stat.S_ISDIR(mode):
+            raise IsADirectoryError
+        if not stat.S_ISREG(mode):
+            raise LogError(f"{p}: not a regular file (a pipe, socket or device); save the "
+                           "telemetry to a .tlog file and give that")
         with p.open("rb") as fh:
-            size = p.stat().st_size
+            size = os.fstat(fh.fileno()).st_size
             if size == 0:
                 raise LogError(f"{p}: the file is empty (no telemetry was recorded)")
             with mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) as data:

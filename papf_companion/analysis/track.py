@@ -11,20 +11,27 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from papf_companion.analysis.heartbeats import Span
 from papf_companion.analysis.timebase import TimeBase
 from papf_companion.analysis.vehicle import enum_name
-from papf_companion.geodesy import LocalFrame
-from papf_companion.planning.angles import wrap_pi_array
+from papf_companion.analysis.angles import wrap_pi_array
+
+if TYPE_CHECKING:
+    from papf_companion.geodesy import LocalFrame
 
 DEG_E7 = 1e-7
 UINT16_UNKNOWN = 65535
 MAX_PLAUSIBLE_SPEED_MPS = 200.0
 """A step between two fixes faster than this is a position jump (glitch), not travel."""
+MIN_STEP_M = 1.0
+"""Distance counts only moves of at least this much from the last counted point: a fix's noise
+(decimetres for a fused estimate, metres for a plain GPS) otherwise adds up to metres per
+minute on a vehicle standing still."""
+MAX_STEP_FLOOR_M = 10.0
 MIN_TURN_DT_S = 0.02
 MOVING_SPEED_MPS = 0.2
 
@@ -150,8 +157,45 @@ def _within(t_s: np.ndarray, spans: Sequence[Span]) -> np.ndarray:
     return inside
 
 
+def noise_floor(gps: Sequence[Any]) -> float:
+    """The distance noise floor: the GPS's median reported horizontal accuracy, at least 1 m.
+
+    GPS_RAW_INT.h_acc (mm, MAVLink 2; 0 when not reported) says how far a fix may wander.
+    """
+    acc = np.array([getattr(m, "h_acc", 0) for m in gps], dtype=float) / 1000.0
+    acc = acc[np.isfinite(acc) & (acc > 0.0)]
+    median = float(np.median(acc)) if acc.size else 0.0
+    return min(max(MIN_STEP_M, median), MAX_STEP_FLOOR_M)
+
+
+def path_length(xy_m: np.ndarray, t_s: np.ndarray, floor_m: float) -> tuple[float, float, int]:
+    """(distance over moves of >= floor_m, distance over every fix, position jumps).
+
+    Moves are measured from the last counted point, so noise about a standing point adds
+    nothing while a straight run loses at most the last metre. A step faster than 200 m/s is
+    a position jump: not counted, and the track picks up from where the jump landed.
+    """
+    step = np.hypot(*np.diff(xy_m, axis=0).T)
+    dt = np.diff(t_s)
+    jump = (step > MAX_PLAUSIBLE_SPEED_MPS * np.maximum(dt, 0.0)) & (step > 1.0)
+    raw = float(step[~jump].sum())
+    total, jumps = 0.0, int(jump.sum())
+    x0, y0 = float(xy_m[0, 0]), float(xy_m[0, 1])
+    xs, ys = xy_m[:, 0].tolist(), xy_m[:, 1].tolist()
+    for i, is_jump in enumerate(jump.tolist(), start=1):
+        if is_jump:
+            x0, y0 = xs[i], ys[i]
+            continue
+        d = math.hypot(xs[i] - x0, ys[i] - y0)
+        if d >= floor_m:
+            total += d
+            x0, y0 = xs[i], ys[i]
+    return total, raw, jumps
+
+
 def travel_summary(
-    track: Track, xy_m: np.ndarray, heading: HeadingSeries, armed: Sequence[Span] = ()
+    track: Track, xy_m: np.ndarray, heading: HeadingSeries, armed: Sequence[Span] = (),
+    noise_floor_m: float = MIN_STEP_M,
 ) -> dict[str, Any]:
     """Distance, speed statistics, turn rates and position jumps.
 
@@ -160,15 +204,16 @@ def travel_summary(
     """
     out: dict[str, Any] = {"position_source": track.source or None, "positions": len(track),
                            "positions_rejected": track.rejected}
+    out["distance_noise_floor_m"] = noise_floor_m
     if len(track) >= 2:
-        step = np.hypot(*np.diff(xy_m, axis=0).T)
-        dt = np.diff(track.t_s)
-        jump = (step > MAX_PLAUSIBLE_SPEED_MPS * np.maximum(dt, 0.0)) & (step > 1.0)
-        out["distance_m"] = float(step[~jump].sum())
-        out["position_jumps"] = int(jump.sum())
+        distance, raw, jumps = path_length(xy_m, track.t_s, noise_floor_m)
+        out["distance_m"] = distance
+        out["distance_every_fix_m"] = raw
+        out["position_jumps"] = jumps
         out["duration_s"] = float(track.t_s[-1] - track.t_s[0])
     else:
         out["distance_m"] = 0.0 if len(track) else None
+        out["distance_every_fix_m"] = out["distance_m"]
         out["position_jumps"] = 0
         out["duration_s"] = 0.0 if len(track) else None
     speed = track.speed_mps

@@ -35,6 +35,21 @@ _BANNER = re.compile(
     r"(?:\s+\((?P<git>[0-9a-fA-F]{6,})\))?",
 )
 _RELEASE_TYPES = {0: "dev", 64: "alpha", 128: "beta", 192: "rc", 255: "official"}
+_COPTERS = ("QUADROTOR", "HEXAROTOR", "OCTOROTOR", "TRICOPTER", "COAXIAL", "HELICOPTER",
+            "DODECAROTOR", "DECAROTOR")
+ARDUPILOT_FIRMWARE = {
+    **{getattr(mavlink, f"MAV_TYPE_{t}"): "ArduCopter" for t in _COPTERS},
+    mavlink.MAV_TYPE_GROUND_ROVER: "ArduRover",
+    mavlink.MAV_TYPE_SURFACE_BOAT: "ArduRover",
+    mavlink.MAV_TYPE_FIXED_WING: "ArduPlane",
+    mavlink.MAV_TYPE_VTOL_DUOROTOR: "ArduPlane",
+    mavlink.MAV_TYPE_VTOL_QUADROTOR: "ArduPlane",
+    mavlink.MAV_TYPE_VTOL_TILTROTOR: "ArduPlane",
+    mavlink.MAV_TYPE_SUBMARINE: "ArduSub",
+    mavlink.MAV_TYPE_ANTENNA_TRACKER: "AntennaTracker",
+    mavlink.MAV_TYPE_AIRSHIP: "Blimp",
+}
+"""ArduPilot's firmware for each vehicle type it reports (one build per vehicle family)."""
 
 
 @dataclass(frozen=True)
@@ -102,10 +117,21 @@ def _git_hash(raw: Any) -> str:
     return str(raw)
 
 
+def firmware_name(vehicle: Vehicle | None) -> str | None:
+    """ArduPilot's firmware name for the vehicle's type (None for other autopilots)."""
+    if vehicle is None or vehicle.autopilot != mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA:
+        return None
+    return ARDUPILOT_FIRMWARE.get(vehicle.mav_type)
+
+
 def firmware(
     versions: Sequence[Any], statustexts: Sequence[Any], vehicle: Vehicle | None
 ) -> dict[str, Any] | None:
-    """Firmware name, version, release type and git hash, from the best source the log has."""
+    """Firmware name, version, release type and git hash, from the best source the log has.
+
+    The name comes from the boot banner, else from the vehicle type (an ArduPilot boat runs
+    ArduRover): AUTOPILOT_VERSION has no name in it.
+    """
     banner: dict[str, Any] | None = None
     for st in statustexts:
         if vehicle is not None and st.get_srcSystem() != vehicle.system:
@@ -113,8 +139,9 @@ def firmware(
         m = _BANNER.match(str(st.text).strip())
         if m:
             suffix = m["suffix"].strip(" -").lower()
-            banner = {"name": m["name"], "version": m["version"], "release": suffix or None,
-                      "git_hash": m["git"], "banner": str(st.text).strip(), "source": "STATUSTEXT"}
+            banner = {"name": m["name"], "name_source": "STATUSTEXT", "version": m["version"],
+                      "release": suffix or None, "git_hash": m["git"],
+                      "banner": str(st.text).strip(), "source": "STATUSTEXT"}
             break
     for av in versions:
         if vehicle is not None and not vehicle.sent(av):
@@ -122,8 +149,10 @@ def firmware(
         version, release = decode_sw_version(int(av.flight_sw_version))
         if version == "0.0.0":
             continue
+        name = banner["name"] if banner else firmware_name(vehicle)
         out: dict[str, Any] = {
-            "name": banner["name"] if banner else None,
+            "name": name,
+            "name_source": "STATUSTEXT" if banner else ("vehicle type" if name else None),
             "version": version,
             "release": release,
             "git_hash": _git_hash(av.flight_custom_version) or None,

@@ -53,9 +53,19 @@ class ObstacleSet:
         if len(names) != len(polys):
             raise ValueError("names and polygons differ in length")
         for name, poly in zip(names, polys, strict=True):
-            if not isinstance(poly, Polygon) or poly.is_empty:
+            if not isinstance(poly, Polygon):
                 raise ValueError(f"obstacle {name!r} must be a non-empty polygon")
-            if not poly.is_valid:
+        # The checks and the ring extraction are vectorised: a service builds the moving
+        # contacts' sets anew every cycle, so per-polygon Python calls would dominate.
+        geoms = np.array(polys, dtype=object)
+        if len(polys):
+            empty = shapely.is_empty(geoms)
+            valid = shapely.is_valid(geoms)
+            if empty.any() or not valid.all():
+                i = int(np.argmax(empty | ~valid))
+                name, poly = names[i], polys[i]
+                if empty[i]:
+                    raise ValueError(f"obstacle {name!r} must be a non-empty polygon")
                 reason = shapely.is_valid_reason(poly)
                 raise ValueError(
                     f"obstacle {name!r} is not a valid polygon ({reason}); "
@@ -63,15 +73,29 @@ class ObstacleSet:
                 )
         # Holes are filled: a lagoon is part of its island (a boat in it is inside the island),
         # so the outline is the exterior ring alone and the tangents and clearances agree.
-        polys = [Polygon(p.exterior) if p.interiors else p for p in polys]
+        rings_g = shapely.get_exterior_ring(geoms) if len(polys) else np.zeros(0, dtype=object)
+        if len(polys):
+            holed = shapely.get_num_interior_rings(geoms) > 0
+            if holed.any():
+                for i in np.flatnonzero(holed):
+                    polys[i] = Polygon(polys[i].exterior)
+                geoms = np.array(polys, dtype=object)
         self.names: tuple[str, ...] = tuple(names)
         self.polygons: tuple[Polygon, ...] = tuple(polys)
-        self._geoms = np.array(polys, dtype=object)
-        self._rings = np.array([p.exterior for p in polys], dtype=object)
+        self._geoms = geoms
+        self._rings = rings_g
         shapely.prepare(self._geoms)
-        rings = [np.asarray(p.exterior.coords)[:-1] for p in polys]
-        counts = np.array([len(r) for r in rings], dtype=np.intp)
-        self._vertices = np.concatenate(rings) if rings else np.zeros((0, 2))
+        if len(polys):
+            coords, ring_of = shapely.get_coordinates(rings_g, return_index=True)
+            closed = np.bincount(ring_of, minlength=len(polys))  # points incl. the closing one
+            first = np.concatenate(([0], np.cumsum(closed)[:-1]))
+            keep = np.ones(len(coords), dtype=bool)
+            keep[first + closed - 1] = False  # drop each ring's repeated first point
+            self._vertices = coords[keep]
+            counts = (closed - 1).astype(np.intp)
+        else:
+            self._vertices = np.zeros((0, 2))
+            counts = np.zeros(0, dtype=np.intp)
         self._starts = np.concatenate(([0], np.cumsum(counts)[:-1])).astype(np.intp)
         self._counts = counts
         # Index of the next vertex around each ring, for the closing edge of the winding sum.

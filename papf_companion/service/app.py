@@ -137,6 +137,7 @@ class CompanionService:
         self._guid_timeout_warned = False
         self._rejected_counts: dict[str, int] = {}
         self._has_steered = False
+        self._deferred: list[tuple[str, dict[str, Any]]] = []
         if self.frame is not None:
             self._make_estimators(self.frame)
         if cfg.goals.source == "config" and self.frame is not None:
@@ -510,7 +511,11 @@ class CompanionService:
         try:
             self._decide_and_steer(now, est)
         finally:
-            self._log_estimate(now, est)  # after the target has gone: not on its latency path
+            # Logging waits until the target has gone: it is not on the latency path.
+            for kind, fields in self._deferred:
+                self.events.write(now, kind, **fields)
+            self._deferred.clear()
+            self._log_estimate(now, est)
             self._report()
 
     def _decide_and_steer(self, now: float, est: Any) -> None:
@@ -602,8 +607,8 @@ class CompanionService:
         self._ref_heading_enu_rad = out.heading_enu_rad
         self._ref_speed_mps = out.speed_mps
         f = out.forces
-        self._event(
-            "plan", status=out.status.value, reason=out.reason,
+        self._deferred.append((
+            "plan", dict(status=out.status.value, reason=out.reason,
             heading_deg=round(math.degrees(out.heading_enu_rad), 2),
             speed_mps=round(out.speed_mps, 3),
             heading_ideal_deg=round(math.degrees(out.heading_ideal_enu_rad), 2),
@@ -617,7 +622,7 @@ class CompanionService:
                          "pass_side": str(e.pass_side), "cpa_m": round(e.cpa_m, 1),
                          "tcpa_s": round(e.tcpa_s, 1), "active": e.active}
                         for e in picture.encounters],
-        )
+        )))
         return out
 
     def _command(self, heading_enu_rad: float, speed_mps: float) -> None:

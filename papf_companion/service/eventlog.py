@@ -43,8 +43,12 @@ class EventLog:
         if self._fh is None:
             return
         record = {"t_s": round(t_s, 3), "wall_time_s": round(time.time(), 3), "event": event}
-        record.update(_clean(fields))
-        self._fh.write(json.dumps(record, separators=(",", ":")) + "\n")
+        record.update(fields)
+        try:  # the common case has no NaN or infinity: no need to walk the record
+            line = json.dumps(record, separators=(",", ":"), allow_nan=False)
+        except ValueError:
+            line = json.dumps(_clean(record), separators=(",", ":"))
+        self._fh.write(line + "\n")
         now = time.monotonic()
         if now - self._last_flush >= self._flush_every_s:
             self._fh.flush()
