@@ -258,10 +258,10 @@ def plan(
                 inside_moving=inside_moving,
             )
         else:
-            i_near = int(m_clearance.argmin())
+            j_near = int(m_clearance.argmin())
             where.update(
-                min_moving_clearance_m=float(m_clearance[i_near]),
-                nearest_moving=moving.names[i_near],
+                min_moving_clearance_m=float(m_clearance[j_near]),
+                nearest_moving=moving.names[j_near],
             )
     if goal_distance <= goal.acceptance_radius_m:
         return _hold(Status.REACHED, "goal reached", own, **where), PlannerMemory()

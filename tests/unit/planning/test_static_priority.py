@@ -38,3 +38,17 @@ def test_far_from_the_bank_the_moving_terms_are_untouched() -> None:
     far_free, _ = step(-60.0, with_bank=False)
     far, _ = step(-60.0, with_bank=True)  # 72 m from the bank: beyond d_rep
     assert far == far_free
+
+
+def test_several_vessels_near_one_static_obstacle() -> None:
+    """The yield uses the nearest *static* obstacle even when a later vessel is nearest."""
+    own = OwnShip(6.0, 0.0, math.pi / 2, 2.0)
+    far = MovingContact("far", -150.0, 300.0, 0.0, -2.0, 12.0, 4.0)
+    near = MovingContact("near", -10.0, 40.0, 0.0, -3.0, 25.0, 7.0)
+    picture, _ = moving_obstacles(own, (0.0, 2.0), [far, near], MovingParams(), None)
+    inputs = PlannerInputs(own, Goal(6.0, 800.0), ObstacleSet([BANK], ["bank"]),
+                           moving=picture.current, predicted=picture.predicted)
+    out, _ = plan(inputs, PlannerParams())
+    assert out.nearest_obstacle == "bank"
+    assert out.nearest_moving == "near"
+    assert out.status.value == "ok"
