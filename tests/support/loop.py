@@ -169,3 +169,16 @@ def run_loop(tmp: Path, scenario: str | Path, *, speedup: float = 30.0,
         events = [json.loads(line) for line in ev_path.read_text().splitlines() if line.strip()]
     return LoopResult(truth, states, events, service.returncode if service else None, stderr,
                       out, extra)
+
+
+def tlog_messages(path: Path) -> list[Any]:
+    """Every message of a .tlog in file order (the order the writer saw them)."""
+    log = mavutil.mavlink_connection(str(path))
+    out = []
+    try:
+        while (msg := log.recv_match()) is not None:
+            if msg.get_type() != "BAD_DATA":
+                out.append(msg)
+    finally:
+        log.close()
+    return out

@@ -8,7 +8,7 @@ environment: {seed: 5, current_east_mps: 0.05}
 truth: {rate_hz: 4.0, near_miss_m: 5.0}
 traffic:
   - {mmsi: 235100002, name: FROM STARBOARD, length_m: 15.0, beam_m: 5.0, speed_mps: 2.0,
-     start_xy_m: [300.0, 320.0], course_deg: 270.0}
+     start_xy_m: [340.0, 320.0], course_deg: 270.0}
 task:
   goals:
     - {x_m: 0.0, y_m: 600.0, acceptance_radius_m: 8.0}

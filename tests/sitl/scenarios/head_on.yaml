@@ -1,4 +1,5 @@
-# A vessel on the reciprocal course on our track: both alter to starboard, pass port to port.
+# A vessel on the reciprocal course on our track, holding it: we alter to starboard and pass
+# port to port (rule 14).
 name: loop_head_on
 home: {lat_deg: 50.78, lon_deg: -1.2, alt_m: 0.0, heading_deg: 0.0}
 start: {x_m: 0.0, y_m: 0.0, heading_deg: 0.0}
