@@ -23,6 +23,7 @@ class SafetyVerdict:
     cleared: bool = False  # an episode ended this cycle
     request_hold: bool = False
     latched: bool = False  # the cause does not clear by itself (planner failure)
+    changed: bool = False  # still failing, for another reason now (e.g. stale -> link lost)
 
 
 class SafetyLayer:
@@ -58,6 +59,7 @@ class SafetyLayer:
     def verdict(self, now_s: float, cause: str, link_up: bool, in_guided: bool) -> SafetyVerdict:
         started = bool(cause) and not self.cause
         cleared = not cause and bool(self.cause)
+        changed = bool(cause) and bool(self.cause) and cause != self.cause
         if started:
             self.episodes.append((now_s, cause))
             self._hold_sent = False
@@ -67,7 +69,8 @@ class SafetyLayer:
             request_hold = True
             self._hold_sent = True
         return SafetyVerdict(not cause, cause, started, cleared, request_hold,
-                             latched=bool(cause) and cause == self.latched_cause)
+                             latched=bool(cause) and cause == self.latched_cause,
+                             changed=changed)
 
     def reset_latch(self) -> None:
         """The operator took control (a mode change of theirs): a new start may follow."""

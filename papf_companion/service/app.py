@@ -31,7 +31,7 @@ from papf_companion.estimation.decode import (
 from papf_companion.estimation.ownship import OwnShipFilter, OwnShipFilterParams
 from papf_companion.estimation.samples import Rejected
 from papf_companion.geodesy import LocalFrame
-from papf_companion.guidance.engagement import GUIDED, HOLD, EngagementPolicy
+from papf_companion.guidance.engagement import BOOTING, GUIDED, HOLD, EngagementPolicy
 from papf_companion.guidance.goals import GoalQueue
 from papf_companion.guidance.safety import SafetyLayer
 from papf_companion.mavlink import events as ev
@@ -137,6 +137,7 @@ class CompanionService:
         self._guid_timeout_warned = False
         self._rejected_counts: dict[str, int] = {}
         self._has_steered = False
+        self._stopping = False
         self._deferred: list[tuple[str, dict[str, Any]]] = []
         if self.frame is not None:
             self._make_estimators(self.frame)
@@ -277,7 +278,12 @@ class CompanionService:
         from_vehicle = (self.link.target_system in (None, src_sys)
                         and self.link.target_component in (None, src_comp))
         if boot_ms is not None and from_vehicle and self.link.target_system is not None:
+            synced = self.clock.synced
             self.clock.observe(int(boot_ms), self.wall())  # VehicleLink reports reboots
+            if not synced and self.link.last_heartbeat_s is not None:
+                # The first heartbeat was timed before the vehicle's clock was known (it
+                # carries no timestamp): re-time it, or the jump would read as a lost link.
+                self.link.last_heartbeat_s = self.clock.now_s(self.wall())
         now = self.now_s()
         for event in self.link.on_message(msg, now):
             self._on_link_event(event, now)
@@ -383,7 +389,8 @@ class CompanionService:
             operator = self.engagement.on_mode_changed(event.old, event.new, now)
             self.status.mode = event.new
             self._event("mode", old=event.old, new=event.new,
-                        by="operator" if operator else ("service" if event.old else "vehicle"))
+                        by="operator" if operator else (
+                            "vehicle" if event.old in (None, BOOTING) else "service"))
             if operator:
                 self.safety.reset_latch()
                 self._ref_heading_enu_rad = None
@@ -479,8 +486,11 @@ class CompanionService:
     def tick(self) -> None:
         """Timer work: heartbeat, command retries, link timeout, and cycles when data stops."""
         now = self.now_s()
-        if now - self._last_heartbeat_s >= 1.0 / self.cfg.connection.heartbeat_rate_hz:
-            self._last_heartbeat_s = now
+        period = 1.0 / self.cfg.connection.heartbeat_rate_hz
+        if now - self._last_heartbeat_s >= period:
+            # on a fixed schedule (not "now + period"), so the rate does not drift low
+            late = now - self._last_heartbeat_s - period
+            self._last_heartbeat_s = now - late if late < period else now
             self._send(mm.companion_heartbeat())
         events, msgs = self.link.tick(now)
         self._send_all(msgs)
@@ -495,11 +505,13 @@ class CompanionService:
     # --- one guidance cycle ---------------------------------------------------------------
     def cycle(self, now: float) -> None:
         """Estimate, decide, plan, command: the service's one job, every period."""
+        if self._stopping:
+            return  # shutting down: nothing more is commanded
         self._last_cycle_s = now
         st = self.status
         st.cycles += 1
         st.t_s = now
-        st.link_up = self.link.connected
+        st.link_up = self.link.connected and self.transport is not None
         st.mode = self.link.mode_name
         st.armed = self.link.armed
         est = self.filter.estimate(now) if self.filter is not None else None
@@ -665,6 +677,8 @@ class CompanionService:
             self.status.failsafe_events.append(record)
             self._event("failsafe", state="start", reason=verdict.cause, action=record["action"],
                         latched=verdict.latched)
+        elif verdict.changed:
+            self._event("failsafe", state="update", reason=verdict.cause)
         if verdict.cleared:
             self._event("failsafe", state="clear")
         if verdict.request_hold:
@@ -698,6 +712,7 @@ class CompanionService:
     # --- the end --------------------------------------------------------------------------
     async def _shutdown(self) -> None:
         """Stop commanding; request HOLD when configured and we were guiding; flush logs."""
+        self._stopping = True
         now = self.now_s()
         was_guiding = self.status.engaged or (self.link.mode_name == GUIDED and self.link.armed)
         self.status.engaged = False

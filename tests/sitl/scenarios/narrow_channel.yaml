@@ -1,4 +1,5 @@
-# Two islands 50 m apart (edge to edge) across the track: the way is the gap between them.
+# Two islands 40 m apart (edge to edge) across the track, with the goal beyond the east one:
+# the direct line runs into the east island, so the way is to turn into the gap between them.
 name: loop_narrow_channel
 home: {lat_deg: 50.78, lon_deg: -1.2, alt_m: 0.0, heading_deg: 0.0}
 start: {x_m: 0.0, y_m: 0.0, heading_deg: 0.0}
@@ -8,9 +9,9 @@ environment: {seed: 5, current_east_mps: 0.05}
 truth: {rate_hz: 4.0, near_miss_m: 5.0}
 obstacles:
   - name: west_island
-    circle: {x_m: -85.0, y_m: 250.0, radius_m: 60.0}
+    circle: {x_m: -80.0, y_m: 250.0, radius_m: 60.0}
   - name: east_island
-    circle: {x_m: 85.0, y_m: 250.0, radius_m: 60.0}
+    circle: {x_m: 80.0, y_m: 250.0, radius_m: 60.0}
 task:
   goals:
-    - {x_m: 0.0, y_m: 500.0, acceptance_radius_m: 8.0}
+    - {x_m: 80.0, y_m: 500.0, acceptance_radius_m: 8.0}

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import pytest
@@ -73,6 +74,7 @@ logs: {{tlog: false, events: false}}
     svc = CompanionService(load_service_config(cfg_path), wall=wall)
     sent: list[Any] = []
     svc._send = sent.append  # type: ignore[method-assign]
+    svc.transport = SimpleNamespace(send=lambda data: None, peer="test")  # type: ignore[assignment]
     return svc, sent, wall
 
 
@@ -187,3 +189,14 @@ def test_a_vehicle_found_in_guided_is_not_put_in_hold_before_we_ever_steered(ser
         feed(svc, wall, 1.0 + 0.2 * i, 0.4 * i)
     assert len(targets(sent)) >= 8
     assert hold_requests(sent) == []
+
+
+def test_a_vehicle_up_for_minutes_is_not_taken_for_a_lost_link(service) -> None:
+    svc, sent, wall = service
+    wall.t = 1000.0
+    svc.on_message(heartbeat(15, True))  # no timestamp: timed on the unsynced clock
+    wall.t = 1000.05
+    svc.on_message(position(600.0, 0.0))  # the vehicle has been up for 10 minutes
+    svc.tick()
+    assert svc.link.connected
+    assert not [e for e in svc.status.failsafe_events if e["reason"] == "link lost"]

@@ -1,0 +1,14 @@
+# Open water for a ground-station mission: the test uploads these three goals as NAV_WAYPOINTs
+# in lat/lon (the service is told to take its goals from the autopilot's mission instead).
+name: loop_ops_mission
+home: {lat_deg: 50.78, lon_deg: -1.2, alt_m: 0.0, heading_deg: 0.0}
+start: {x_m: 0.0, y_m: 0.0, heading_deg: 0.0}
+sensors: {gps_lock_time_s: 1.0}
+params: {SIM_EKF_SETTLE_S: 1.0, WP_SPEED: 2.0, GUID_TIMEOUT: 3.0}
+environment: {seed: 7, current_east_mps: 0.05}
+truth: {rate_hz: 4.0, near_miss_m: 5.0}
+task:
+  goals:
+    - {x_m: 0.0, y_m: 150.0, acceptance_radius_m: 8.0}
+    - {x_m: 120.0, y_m: 250.0, acceptance_radius_m: 8.0}
+    - {x_m: 0.0, y_m: 350.0, acceptance_radius_m: 8.0}
