@@ -4,17 +4,19 @@ Both tools parse every record of the same tlogs (the real logs in ../shared/data
 files given), each run as a user runs it: a fresh process from this venv, timed on the wall
 clock from start to exit, output thrown away.
 
-    mavlogdump  python -m pymavlink.tools.mavlogdump -q LOG
-    analyze     python -m papf_companion.cli analyze LOG --out TMP --no-figures --no-progress
-    + figures   the same with the two PNGs drawn (for information; not part of the target)
+    mavlogdump     python -m pymavlink.tools.mavlogdump -q LOG
+    analyze        python -m papf_companion.cli analyze LOG --out TMP --no-progress
+                   (the default command: summary.json and the two figures)
+    --no-figures   the same with --no-figures (summary.json only)
 
-Each repeat runs every (file, tool) pair once, in a fresh random order, so machine noise hits
+Each repeat runs every (file, tool) triple once, in a fresh random order, so machine noise hits
 all alike; the figure per pair is the median over repeats. Messages are the records pymavlink
-decodes (BAD_DATA excluded), the same count for both tools. Per-file and total throughput are
-reported, the total as all messages over the sum of the median times, with the ratio
-analyze / mavlogdump; the target is a ratio of at least 2. Both tools' fixed start-up (a
-one-record tlog) is measured too, and throughput without it shown beside, since on small logs
-the start-up is a large part of either tool's time.
+decodes (BAD_DATA excluded), the same count for both tools. Throughput and the ratio to
+mavlogdump's are reported per file and in total (all messages over the sum of the median
+times), for the default command and for --no-figures alike. The target is a total ratio of at
+least 2, start-up included; the verdict is given for both commands. Each tool's fixed start-up
+(a one-record tlog) is measured too, and throughput without it shown, since on small logs the
+start-up is a large part of either tool's time.
 
     .venv/bin/python bench/analyze_speed.py            # table
     .venv/bin/python bench/analyze_speed.py --json     # one JSON object
@@ -41,7 +43,10 @@ from papf_companion.analysis.tlog import read_tlog
 TARGET_RATIO = 2.0
 SHARED_TLOGS = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "tlogs"
 SEED = 20240612
-TOOLS = ("mavlogdump", "analyze", "analyze_figures")
+TOOLS = ("mavlogdump", "analyze", "analyze_no_figures")
+ANALYZE_TOOLS = ("analyze", "analyze_no_figures")
+LABELS = {"analyze": "analyze (default, with figures)",
+          "analyze_no_figures": "analyze --no-figures"}
 
 
 def command(tool: str, log: Path, out: Path) -> list[str]:
@@ -49,7 +54,7 @@ def command(tool: str, log: Path, out: Path) -> list[str]:
         return [sys.executable, "-m", "pymavlink.tools.mavlogdump", "-q", str(log)]
     cmd = [sys.executable, "-m", "papf_companion.cli", "analyze", str(log), "--out", str(out),
            "--no-progress"]
-    return cmd if tool == "analyze_figures" else [*cmd, "--no-figures"]
+    return cmd if tool == "analyze" else [*cmd, "--no-figures"]
 
 
 def time_run(cmd: list[str]) -> float:
@@ -76,7 +81,8 @@ def run(logs: list[Path], repeats: int) -> dict[str, object]:
         tmp_dir = Path(tmp)
         tiny = one_record_log(tmp_dir / "one_record.tlog")
         items = [(log, tool) for log in [*logs, tiny] for tool in TOOLS]
-        for log, tool in items[:: len(TOOLS)]:  # warm the file cache and the bytecode
+        # Warm the file cache (each log once) and each command's bytecode and font cache.
+        for log, tool in [*((lg, "mavlogdump") for lg in logs), *((tiny, t) for t in TOOLS)]:
             time_run(command(tool, log, tmp_dir / "warm"))
         samples: dict[tuple[str, str], list[float]] = {(lg.name, t): [] for lg, t in items}
         for _ in range(repeats):
@@ -95,57 +101,61 @@ def run(logs: list[Path], repeats: int) -> dict[str, object]:
             row[f"{tool}_msgs_per_s"] = round(n / t)
             parse = t - startup[tool]
             row[f"{tool}_msgs_per_s_without_startup"] = round(n / parse) if parse > 0 else None
-        row["ratio"] = round(med[(log.name, "mavlogdump")] / med[(log.name, "analyze")], 2)
+        for tool in ANALYZE_TOOLS:
+            row[f"{tool}_ratio"] = round(med[(log.name, "mavlogdump")] / med[(log.name, tool)], 2)
         per_file.append(row)
     total_n = sum(messages.values())
     total = {tool: sum(med[(log.name, tool)] for log in logs) for tool in TOOLS}
     net = {tool: total[tool] - startup[tool] * len(logs) for tool in TOOLS}
-    ratio = total["mavlogdump"] / total["analyze"]
-    result: dict[str, object] = {
-        "messages_total": total_n,
-        "mavlogdump_msgs_per_s": round(total_n / total["mavlogdump"]),
-        "analyze_msgs_per_s": round(total_n / total["analyze"]),
-        "analyze_with_figures_msgs_per_s": round(total_n / total["analyze_figures"]),
-        "ratio_analyze_to_mavlogdump": round(ratio, 2),
-        "mavlogdump_msgs_per_s_without_startup": round(total_n / net["mavlogdump"]),
-        "analyze_msgs_per_s_without_startup": round(total_n / net["analyze"]),
-        "ratio_without_startup": round(net["mavlogdump"] / net["analyze"], 2),
-        "startup_s": {tool: round(v, 3) for tool, v in startup.items()},
-        "target_ratio": TARGET_RATIO,
-        "meets_target": bool(ratio >= TARGET_RATIO),
-        "files": per_file,
-        "_repeats": repeats,
-    }
+    result: dict[str, object] = {"messages_total": total_n, "total_s": {
+        tool: round(v, 3) for tool, v in total.items()}}
+    for tool in TOOLS:
+        result[f"{tool}_msgs_per_s"] = round(total_n / total[tool])
+        result[f"{tool}_msgs_per_s_without_startup"] = round(total_n / net[tool])
+    for tool in ANALYZE_TOOLS:
+        ratio = total["mavlogdump"] / total[tool]
+        result[f"{tool}_ratio"] = round(ratio, 2)
+        result[f"{tool}_ratio_without_startup"] = round(net["mavlogdump"] / net[tool], 2)
+        result[f"{tool}_meets_target"] = bool(ratio >= TARGET_RATIO)
+    result.update({"startup_s": {tool: round(v, 3) for tool, v in startup.items()},
+                   "target_ratio": TARGET_RATIO, "files": per_file, "_repeats": repeats})
     return result
 
 
 def print_table(r: dict[str, object]) -> None:
-    print(f"tlog parsing, whole files, median of {r['_repeats']} runs per file and tool "
-          "(fresh process each, wall clock)")
-    head = (f"{'file':<32} {'messages':>8} | {'mavlogdump':>10} {'msg/s':>8} | "
-            f"{'analyze':>8} {'msg/s':>8} | {'ratio':>5} | {'+figures':>8}")
+    print(f"tlog parsing, whole files, median of {r['_repeats']} runs per file and command "
+          "(fresh process each, wall clock); ratio = mavlogdump time / analyze time")
+    head = (f"{'file':<32} {'messages':>8} | {'mavlogdump':>10} | {'analyze':>8} {'ratio':>5} | "
+            f"{'--no-figures':>12} {'ratio':>5}")
     print(head)
     print("-" * len(head))
     files = r["files"]
     assert isinstance(files, list)
     for f in files:
-        print(f"{f['file']:<32} {f['messages']:>8} | {f['mavlogdump_s']:>9.2f}s "
-              f"{f['mavlogdump_msgs_per_s']:>8} | {f['analyze_s']:>7.2f}s "
-              f"{f['analyze_msgs_per_s']:>8} | {f['ratio']:>5.2f} | "
-              f"{f['analyze_figures_s']:>7.2f}s")
+        print(f"{f['file']:<32} {f['messages']:>8} | {f['mavlogdump_s']:>9.2f}s | "
+              f"{f['analyze_s']:>7.2f}s {f['analyze_ratio']:>5.2f} | "
+              f"{f['analyze_no_figures_s']:>11.2f}s {f['analyze_no_figures_ratio']:>5.2f}")
     print("-" * len(head))
-    print(f"{'total':<32} {r['messages_total']:>8} | {'':>10} {r['mavlogdump_msgs_per_s']:>8} | "
-          f"{'':>8} {r['analyze_msgs_per_s']:>8} | {r['ratio_analyze_to_mavlogdump']:>5.2f} |")
+    tot = r["total_s"]
+    assert isinstance(tot, dict)
+    print(f"{'total':<32} {r['messages_total']:>8} | {tot['mavlogdump']:>9.2f}s | "
+          f"{tot['analyze']:>7.2f}s {r['analyze_ratio']:>5.2f} | "
+          f"{tot['analyze_no_figures']:>11.2f}s {r['analyze_no_figures_ratio']:>5.2f}")
+    print(f"{'msg/s':<32} {'':>8} | {r['mavlogdump_msgs_per_s']:>10} | "
+          f"{r['analyze_msgs_per_s']:>8} {'':>5} | {r['analyze_no_figures_msgs_per_s']:>12}")
     su = r["startup_s"]
     assert isinstance(su, dict)
     print(f"start-up (one-record log): mavlogdump {su['mavlogdump']:.2f} s, analyze "
-          f"{su['analyze']:.2f} s, analyze with figures {su['analyze_figures']:.2f} s")
+          f"{su['analyze']:.2f} s, analyze --no-figures {su['analyze_no_figures']:.2f} s")
     print(f"without start-up: mavlogdump {r['mavlogdump_msgs_per_s_without_startup']} msg/s, "
-          f"analyze {r['analyze_msgs_per_s_without_startup']} msg/s, ratio "
-          f"{r['ratio_without_startup']:.2f}")
-    verdict = "meets" if r["meets_target"] else "misses"
-    print(f"analyze {verdict} the target of >= {r['target_ratio']:g}x mavlogdump's throughput "
-          f"(total, start-up included)")
+          f"analyze {r['analyze_msgs_per_s_without_startup']} msg/s (ratio "
+          f"{r['analyze_ratio_without_startup']:.2f}), --no-figures "
+          f"{r['analyze_no_figures_msgs_per_s_without_startup']} msg/s (ratio "
+          f"{r['analyze_no_figures_ratio_without_startup']:.2f})")
+    for tool in ANALYZE_TOOLS:
+        verdict = "meets" if r[f"{tool}_meets_target"] else "misses"
+        print(f"{LABELS[tool]}: {r[f'{tool}_ratio']:.2f}x mavlogdump's total throughput "
+              f"(start-up included): {verdict} the >= {r['target_ratio']:g}x target")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -50,7 +50,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--events", help="the service's event log (JSON lines)")
     p.add_argument("--out", help="output directory (default: out/analyze/<log name>)")
     p.add_argument("--csv", metavar="TYPES",
-                   help="also write DIR/messages.csv of these comma-separated message types")
+                   help="also write DIR/messages.csv of these comma-separated message types "
+                   "(wildcards as mavlogdump's --types: 'NAV_*,GPS*')")
     p.add_argument("--near-miss-m", type=_positive_m, default=NEAR_MISS_M,
                    help=f"near-miss distance in metres (default {NEAR_MISS_M:g})")
     p.add_argument("--link-gap-s", type=_positive_s, default=LINK_GAP_S,
@@ -79,14 +80,15 @@ def clean_json(value: Any) -> Any:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from papf_companion.analysis.csv_export import parse_types, write_csv
+    # Numpy, shapely, pymap3d and matplotlib load only once the log is read, and only what
+    # this log needs: a bad argument or a file that is no tlog is reported at once.
+    from papf_companion.analysis.csv_export import parse_types
+    from papf_companion.analysis.defaults import DECODED_TYPES
     from papf_companion.analysis.events import read_events
     from papf_companion.analysis.progress import ProgressBar
-    from papf_companion.analysis.report import human_summary
-    from papf_companion.analysis.summary import WANTED_TYPES, analyze
     from papf_companion.analysis.tlog import read_tlog
 
-    csv_types = parse_types(args.csv) if args.csv else []
+    csv_types = parse_types(args.csv) if args.csv else None
     chart = None
     if args.scenario:
         from papf_companion.chart import load_chart
@@ -99,10 +101,14 @@ def _run(args: argparse.Namespace) -> int:
     if not args.no_progress and sys.stderr.isatty():
         bar = ProgressBar(sys.stderr, f"reading {log.name}")
     try:
-        scan = read_tlog(log, (*WANTED_TYPES, *csv_types), bar)
+        scan = read_tlog(log, (*DECODED_TYPES, *(csv_types.names if csv_types else ())), bar)
     finally:
         if bar is not None:
             bar.close()
+    from papf_companion.analysis.csv_export import write_csv
+    from papf_companion.analysis.report import human_summary
+    from papf_companion.analysis.summary import analyze
+
     result = analyze(scan, file_name=log.name, chart=chart, events=events,
                      near_miss_m=args.near_miss_m, link_gap_s=args.link_gap_s)
     try:
@@ -117,7 +123,7 @@ def _run(args: argparse.Namespace) -> int:
             plot_track(result, f"{title}: track", out / "track.png")
             plot_timeseries(result, f"{title}: heading and speed", out / "timeseries.png")
             written += [out / "track.png", out / "timeseries.png"]
-        if csv_types:
+        if csv_types is not None:
             write_csv(scan, csv_types, out / "messages.csv")
             written.append(out / "messages.csv")
     except OSError as exc:

@@ -1,20 +1,22 @@
 """The two figures of a log: the track over the chart, and heading and speed against time.
 
 Both use the same colour per flight mode (in order of first appearance), so a stretch of the
-track and its band in the time series can be matched by eye.
+track and its band in the time series can be matched by eye. Legends sit beside the axes,
+never on the data. Figures are drawn on matplotlib's Agg canvas directly (no pyplot state, no
+GUI backend) with fixed margins: measuring every label for a tight layout cost more than the
+drawing itself.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from papf_companion.analysis.guided import Hold
@@ -30,6 +32,15 @@ MAP_ASPECT = 1.2
 """Width over height of the map's axes."""
 CONTACT_VIEW_M = 500.0
 """Contacts whose CPA is within this distance widen the map to show them."""
+PNG_COMPRESSION = 3
+"""zlib level: the default 6 takes twice as long for files a few per cent smaller."""
+LEGEND_BESIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0,
+                 "fontsize": 7}
+
+
+def _save(fig: Figure, path: str | Path) -> None:
+    FigureCanvasAgg(fig)
+    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
 
 
 def mode_colours(modes: Sequence[Span]) -> dict[str, str]:
@@ -77,8 +88,20 @@ def _bounds(a: Analysis) -> tuple[float, float, float, float]:
 
 
 def plot_track(a: Analysis, title: str, path: str | Path) -> None:
+    """Write the track figure as a PNG."""
+    _save(track_figure(a, title), path)
+
+
+def plot_timeseries(a: Analysis, title: str, path: str | Path) -> None:
+    """Write the heading and speed figure as a PNG."""
+    _save(timeseries_figure(a, title), path)
+
+
+def track_figure(a: Analysis, title: str) -> Figure:
     """Own track coloured by mode over obstacles, contacts and their CPA."""
-    fig, ax = plt.subplots(figsize=(7.5, 6.5))
+    fig = Figure(figsize=(8.5, 6.5))
+    ax = fig.add_subplot()
+    fig.subplots_adjust(left=0.1, right=0.78, bottom=0.08, top=0.94)
     colours = mode_colours(a.modes)
     if a.track is None or not len(a.track):
         ax.text(0.5, 0.5, "no position in this log", ha="center", va="center",
@@ -123,11 +146,9 @@ def plot_track(a: Analysis, title: str, path: str | Path) -> None:
         ax.set_xlabel("east (m)")
         ax.set_ylabel("north (m)")
         ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize=7)
+        ax.legend(**LEGEND_BESIDE)
     ax.set_title(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
+    return fig
 
 
 def _mode_bands(ax: Axes, modes: Sequence[Span], colours: dict[str, str]) -> None:
@@ -136,56 +157,88 @@ def _mode_bands(ax: Axes, modes: Sequence[Span], colours: dict[str, str]) -> Non
                    lw=0)
 
 
+def circular_mean_deg(deg: np.ndarray) -> float:
+    """The mean direction of compass angles (0 for none)."""
+    if deg.size == 0:
+        return 0.0
+    r = np.radians(deg)
+    return float(np.degrees(math.atan2(float(np.sin(r).mean()), float(np.cos(r).mean()))))
+
+
+def around(deg: np.ndarray, centre_deg: float) -> np.ndarray:
+    """Compass angles as values within 180 deg of the centre (the axis runs centre +- 180)."""
+    return centre_deg + np.mod(np.asarray(deg, dtype=float) - centre_deg + 180.0, 360.0) - 180.0
+
+
 def _wrapped_line(t: np.ndarray, deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Break the line where the heading wraps through north, instead of drawing across."""
+    """Break the line where the heading wraps round the axis, instead of drawing across."""
     if t.size < 2:
         return t, deg
     cut = np.flatnonzero(np.abs(np.diff(deg)) > 180.0) + 1
     return np.insert(t, cut, np.nan), np.insert(deg, cut, np.nan)
 
 
-def _holds(ax: Axes, holds: Sequence[Hold], compass: bool, label: str) -> None:
+def _holds(ax: Axes, holds: Sequence[Hold], centre_deg: float | None, label: str) -> None:
     first = True
     for h in holds:
-        v = float(enu_rad_to_compass_deg(np.array([h.value]))[0]) if compass else h.value
+        v = h.value
+        if centre_deg is not None:
+            v = float(around(enu_rad_to_compass_deg(np.array([h.value])), centre_deg)[0])
         ax.plot([h.start_t_s, h.end_t_s], [v, v], color="#ff7f0e", lw=2.0,
                 label=label if first else None)
         first = False
 
 
-def plot_timeseries(a: Analysis, title: str, path: str | Path) -> None:
-    """Heading and speed against vehicle time, commanded over achieved, on mode bands."""
-    fig, (ax_h, ax_v) = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+def _heading_axis(ax: Axes, centre_deg: float) -> None:
+    """centre +- 180 deg, ticks on the compass points, labelled as compass headings."""
+    lo = centre_deg - 180.0
+    ax.set_ylim(lo, lo + 360.0)
+    ticks = np.arange(math.ceil(lo / 90.0) * 90.0, lo + 360.0 + 1e-9, 90.0)
+    ax.set_yticks(ticks)
+    ax.set_yticklabels([f"{t % 360.0:.0f}" for t in ticks])
+    ax.set_ylabel("heading (deg, compass)")
+
+
+def timeseries_figure(a: Analysis, title: str) -> Figure:
+    """Heading and speed against vehicle time, commanded over achieved, on mode bands.
+
+    The heading axis is centred on the mean heading, so a run about north (or any heading)
+    stays in one piece instead of jumping between 0 and 360.
+    """
+    fig = Figure(figsize=(10.5, 6))
+    ax_h, ax_v = fig.subplots(2, 1, sharex=True)
+    fig.subplots_adjust(left=0.07, right=0.8, bottom=0.09, top=0.94, hspace=0.08)
     colours = mode_colours(a.modes)
     for ax in (ax_h, ax_v):
         _mode_bands(ax, a.modes, colours)
         for item in a.summary["guided_timeouts"]:
             ax.axvline(item["t_s"], color="#d62728", ls="--", lw=0.8)
         ax.grid(alpha=0.3)
+    deg = np.zeros(0)
     if a.heading is not None and a.heading.t_s.size:
-        t, deg = _wrapped_line(a.heading.t_s, enu_rad_to_compass_deg(a.heading.heading_enu_rad))
-        ax_h.plot(t, deg, color="#1f3a5f", lw=0.9, label=f"achieved ({a.heading.source})")
-    _holds(ax_h, a.heading_holds, True, "commanded")
-    ax_h.set_ylim(0, 360)
-    ax_h.set_yticks(range(0, 361, 90))
-    ax_h.set_ylabel("heading (deg, compass)")
+        deg = enu_rad_to_compass_deg(a.heading.heading_enu_rad)
+    held = enu_rad_to_compass_deg(np.array([h.value for h in a.heading_holds]))
+    centre = circular_mean_deg(np.concatenate((deg, held)))
+    if deg.size and a.heading is not None:
+        t, d = _wrapped_line(a.heading.t_s, around(deg, centre))
+        ax_h.plot(t, d, color="#1f3a5f", lw=0.9, label=f"achieved ({a.heading.source})")
+    _holds(ax_h, a.heading_holds, centre, "commanded")
+    _heading_axis(ax_h, centre)
     if a.track is not None and len(a.track):
         ax_v.plot(a.track.t_s, a.track.speed_mps, color="#9aa5b1", lw=0.8, label="ground speed")
         ax_v.plot(a.track.t_s, a.forward_speed_mps, color="#1f3a5f", lw=0.9,
                   label="achieved (along heading)")
-    _holds(ax_v, a.speed_holds, False, "commanded")
+    _holds(ax_v, a.speed_holds, None, "commanded")
     ax_v.set_ylabel("speed (m/s)")
     ax_v.set_xlabel("vehicle time (s)")
     handles = [Patch(color=colours[m], alpha=0.3, label=m) for m in colours if m != NO_MODE
                and any(s.label == m for s in a.modes)]
     line_handles, _ = ax_h.get_legend_handles_labels()
     if line_handles or handles:
-        ax_h.legend(handles=line_handles + handles, fontsize=7, loc="upper right", ncol=2)
+        ax_h.legend(handles=line_handles + handles, **LEGEND_BESIDE)
     if a.summary["guided_timeouts"]:
         ax_v.plot([], [], color="#d62728", ls="--", lw=0.8, label="guided timeout")
     if ax_v.get_legend_handles_labels()[0]:
-        ax_v.legend(fontsize=7, loc="upper right")
+        ax_v.legend(**LEGEND_BESIDE)
     ax_h.set_title(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
+    return fig

@@ -15,6 +15,7 @@ along the heading (negative when reversing).
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -23,14 +24,13 @@ from typing import Any
 import numpy as np
 from pymavlink import quaternion
 
-from papf_companion.analysis.track import HeadingSeries, Track, compass_deg_to_enu_rad
 from papf_companion.analysis.angles import wrap_pi, wrap_pi_array
+from papf_companion.analysis.defaults import TARGET_TYPES
+from papf_companion.analysis.track import HeadingSeries, Track, compass_deg_to_enu_rad
 
 GUIDED = "GUIDED"
 NAVIGATING_MODES = frozenset({"AUTO", "GUIDED", "RTL", "SMART_RTL"})
 DEFAULT_GUID_TIMEOUT_S = 3.0
-TARGET_TYPES = ("SET_ATTITUDE_TARGET", "SET_POSITION_TARGET_GLOBAL_INT",
-                "SET_POSITION_TARGET_LOCAL_NED")
 HEADING_STEP_RAD = math.radians(10.0)
 SPEED_STEP_MPS = 0.5
 HEADING_SAME_RAD = math.radians(1.0)
@@ -235,7 +235,7 @@ def best_shift(
     (the lag, if any, is longer).
     """
     change = 0.0
-    for a, b in zip(hold_list, hold_list[1:], strict=False):
+    for a, b in itertools.pairwise(hold_list):
         diff = wrap_pi(b.value - a.value) if angular else b.value - a.value
         change += abs(diff)
     if change < min_change or t_ach.size < 2:
@@ -255,7 +255,7 @@ def best_shift(
     k = int(np.argmin(cost))
     if k == len(shifts) - 1:
         return None
-    if 0 < k:  # a parabola through the three costs around the minimum
+    if k > 0:  # a parabola through the three costs around the minimum
         a, b, c2 = cost[k - 1], cost[k], cost[k + 1]
         curve = a - 2.0 * b + c2
         if curve > 0.0:

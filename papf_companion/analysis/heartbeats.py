@@ -152,10 +152,13 @@ def link_gaps(
     d = np.diff(wall)
     usual = float(np.median(d[d > 0])) if np.any(d > 0) else None
     limit = (usual if usual is not None else ASSUMED_INTERVAL_S) + threshold_s
-    steps = [(s.index, s.excess_wall_s) for s in wall_steps if s.excess_wall_s > 0.0]
+    steps = [s for s in wall_steps if s.excess_wall_s > 0.0]
 
-    def excess(a_index: float, b_index: float) -> float:
-        return float(sum(x for i, x in steps if a_index < i <= b_index))
+    def excess(a_wall: float, b_wall: float, a_index: float, b_index: float) -> float:
+        """Wall steps between two records: the step's records bracket them, its middle too."""
+        return float(sum(s.excess_wall_s for s in steps
+                         if a_index < s.index and s.prev_index < b_index
+                         and a_wall < s.start_wall_s + s.wall_s / 2.0 <= b_wall))
 
     gaps: list[LinkGap] = []
     clock_steps = 0
@@ -166,7 +169,7 @@ def link_gaps(
         raw = b_wall - a_wall
         if not (math.isfinite(raw) and raw > limit):
             return
-        stepped = excess(a_index, b_index)
+        stepped = excess(a_wall, b_wall, a_index, b_index)
         silence = raw - stepped
         if silence > limit and silence < MAX_PLAUSIBLE_GAP_S:
             gaps.append(LinkGap(a_wall, silence, start_t, vehicle_s, where, stepped))

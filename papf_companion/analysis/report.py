@@ -9,22 +9,28 @@ def _f(value: float | None, fmt: str = ".1f", unit: str = "") -> str:
     return "?" if value is None else f"{value:{fmt}}{unit}"
 
 
+def _skipped(s: dict[str, Any]) -> str:
+    skipped = s["bad_data"]["skipped_bytes"]
+    return f", {skipped} bytes skipped" if skipped else ""
+
+
 def _vehicle(s: dict[str, Any]) -> str:
     v, fw = s["vehicle"], s["firmware"]
     text = "unknown (no autopilot heartbeat)" if v is None else (
         f"{v['type']} ({v['autopilot']}), system {v['system']}/{v['component']}")
     if fw:
         name = f"{fw['name']} " if fw.get("name") else ""
-        release = f" {fw['release']}" if fw.get("release") else ""
+        release = fw.get("release")
+        suffix = f"-{release}" if release and release != "official" else ""
         git = f" ({fw['git_hash']})" if fw.get("git_hash") else ""
-        text += f", firmware {name}{fw['version']}{release}{git}"
+        text += f", firmware {name}{fw['version']}{suffix}{git}"
     return f"vehicle: {text}"
 
 
 def _time(s: dict[str, Any]) -> str:
     log = s["log"]
     rate = log["vehicle_per_wall"]
-    speed = f" (vehicle clock x{rate:.1f})" if rate is not None and abs(rate - 1) > 0.1 else ""
+    speed = f" (vehicle clock x{rate:.3g})" if rate is not None and abs(rate - 1) > 0.1 else ""
     clock = "vehicle time" if log["time_base"].startswith("vehicle") else "tlog time (no " \
         "vehicle clock in the log)"
     return (f"time: from {log['wall_start_utc'] or '?'}, {_f(log['wall_duration_s'])} s of tlog "
@@ -44,7 +50,8 @@ def _travel(s: dict[str, Any]) -> str:
     if not t["positions"]:
         return "travel: no position in the log"
     sp, tr = t["speed"] or {}, t["turn_rate"] or {}
-    return (f"travel: {_f(t['distance_m'])} m ({t['position_source']}), speed mean "
+    return (f"travel: {_f(t['distance_m'])} m ({t['position_source']}, moves of >= "
+            f"{_f(t['distance_noise_floor_m'])} m), speed mean "
             f"{_f(sp.get('mean_mps'), '.2f')} max {_f(sp.get('max_mps'), '.2f')} m/s, max turn "
             f"{_f(tr.get('max_deg_per_s'))} deg/s")
 
@@ -65,15 +72,21 @@ def _link(s: dict[str, Any]) -> str:
     every = _f(link["heartbeat_interval_s"], ".2f")
     if not link["gaps"]:
         return f"link: no gaps (heartbeat every {every} s)"
-    return (f"link: {len(link['gaps'])} gap(s), longest {link['longest_gap_wall_s']:.1f} s "
-            f"(heartbeat every {every} s)")
+    where = {"start": " before the first heartbeat", "end": " after the last heartbeat"}.get(
+        link["longest_gap_where"], "")
+    return (f"link: {len(link['gaps'])} gap(s), longest {link['longest_gap_wall_s']:.1f} s"
+            f"{where} (heartbeat every {every} s)")
 
 
 def _guided(s: dict[str, Any]) -> str | None:
     g = s["guided"]
     if g is None:
         return None
-    parts = [f"guided ({g['source']}):"]
+    if g["command"] == "waypoint bearing":
+        modes = ", ".join(g["commanded_in_modes_s"]) or "?"
+        parts = [f"waypoint bearing tracking ({g['source']}, in {modes}):"]
+    else:
+        parts = [f"guided ({g['source']}):"]
     n = sum(g["targets_by_type"].values())
     if n:
         parts.append(f"{n} targets ({g['targets_outside_guided']} outside GUIDED);")
@@ -81,10 +94,11 @@ def _guided(s: dict[str, Any]) -> str | None:
         doc = g.get(key)
         if doc and doc["error"]:
             e = doc["error"]
-            delay = (doc["response"]["delay_s"] or {}).get("median")
+            r = doc["response"]
+            how = f" ({r['lag_method']})" if r["lag_method"] else ""
             parts.append(f"{key} error mean |e| {e[f'mean_abs_{unit}']:.2f} p95 "
-                         f"{e[f'p95_abs_{unit}']:.2f} {unit.replace('mps', 'm/s')}, response "
-                         f"{_f(delay, '.2f')} s;")
+                         f"{e[f'p95_abs_{unit}']:.2f} {unit.replace('mps', 'm/s')}, lag "
+                         f"{_f(r['lag_s'], '.2f')} s{how};")
     return " ".join(parts).rstrip(";")
 
 
@@ -113,7 +127,7 @@ def human_summary(s: dict[str, Any]) -> str:
     log = s["log"]
     lines = [
         f"{log['file']}: {log['messages']} messages, {log['size_bytes'] / 1e6:.2f} MB, "
-        f"{s['bad_data']['total']} bad records",
+        f"{s['bad_data']['total']} bad records" + _skipped(s),
         _vehicle(s), _time(s), _modes(s), _travel(s), _gps(s), _link(s),
     ]
     guided = _guided(s)

@@ -11,16 +11,17 @@ carried on at the last reported velocity for at most `EXTRAPOLATE_S` after the l
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import shapely
-from shapely.geometry import Polygon
-from shapely.ops import nearest_points
 
 from papf_companion.analysis.defaults import NEAR_MISS_M
 from papf_companion.analysis.traffic import Contact
-from papf_companion.geodesy import LocalFrame
+
+if TYPE_CHECKING:
+    from shapely.geometry import Polygon
+
+    from papf_companion.geodesy import LocalFrame
 
 DEFAULT_NEAR_MISS_M = NEAR_MISS_M
 EXTRAPOLATE_S = 30.0
@@ -58,6 +59,9 @@ def obstacle_clearances(
     near_miss_m: float, frame: LocalFrame,
 ) -> list[dict[str, Any]]:
     """Per obstacle: minimum clearance (when, where), collisions and near misses."""
+    import shapely  # only logs analysed with obstacles pay for loading it
+    from shapely.ops import nearest_points
+
     if len(xy_m) == 0:
         return [{"name": n, "min_clearance_m": None, "collisions": 0, "near_misses": 0}
                 for n in names]

@@ -15,12 +15,14 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from shapely.geometry import Polygon
 
 from papf_companion.analysis import guided as gd
+from papf_companion.analysis.defaults import DECODED_TYPES
 from papf_companion.analysis.events import EventSummary
 from papf_companion.analysis.heartbeats import (
     DEFAULT_LINK_GAP_S,
+    LinkReport,
+    LogEdges,
     Span,
     armed_spans,
     link_gaps,
@@ -39,25 +41,33 @@ from papf_companion.analysis.track import (
     gps_quality,
     heading_series,
     local_xy,
+    noise_floor,
     position_track,
     travel_summary,
 )
 from papf_companion.analysis.traffic import Contact, ais_contacts, contact_from_reports
 from papf_companion.analysis.vehicle import Vehicle, enum_name, firmware, identify_vehicle
-from papf_companion.geodesy import LocalFrame
 
 if TYPE_CHECKING:
+    from shapely.geometry import Polygon
+
     from papf_companion.chart import Chart
+    from papf_companion.geodesy import LocalFrame
 
 SCHEMA_VERSION = 1
-WANTED_TYPES = (
-    "HEARTBEAT", "GLOBAL_POSITION_INT", "GPS_RAW_INT", "ATTITUDE", "SYSTEM_TIME",
-    "NAV_CONTROLLER_OUTPUT", "STATUSTEXT", "AUTOPILOT_VERSION", "PARAM_VALUE", "HOME_POSITION",
-    "AIS_VESSEL", *gd.TARGET_TYPES,
-)
+WANTED_TYPES = DECODED_TYPES
 """The only types decoded; everything else is counted and CRC-checked, not decoded."""
 GUIDED_TIMEOUT_TEXT = "target not received"
 IMPLAUSIBLE_WALL_S = 86400.0
+DAMAGED_SHARE = 0.1
+"""Up to this share of stamps off the rest is damage; more is the clock itself being set."""
+EARLIEST_WALL_S = 946_684_800.0
+"""2000-01-01 UTC: a tlog stamped before it came from a ground station whose clock was unset."""
+GUIDED_TARGETS = "guided targets"
+WAYPOINT_BEARING = "waypoint bearing"
+"""Without guided targets, the autopilot's own bearing to its waypoint is the command."""
+FAR_FROM_TRACK_M = 5000.0
+"""Obstacles all further than this from the track belong to another place: wrong file?"""
 
 
 @dataclass
@@ -114,6 +124,11 @@ def _span_dicts(spans: Sequence[Span], key: str) -> list[dict[str, Any]]:
 
 def _frame(chart: Chart | None, events: EventSummary | None, home: Sequence[Any],
            track: Track) -> tuple[LocalFrame | None, str | None]:
+    if chart is None and (events is None or events.origin is None) and not home \
+            and not len(track):
+        return None, None
+    from papf_companion.geodesy import LocalFrame  # pymap3d: only when there is a place
+
     if chart is not None:
         return chart.frame(), "scenario"
     if events is not None and events.origin is not None:
@@ -132,6 +147,8 @@ def _obstacles(chart: Chart | None, events: EventSummary | None, frame: LocalFra
     if chart is not None:
         return chart.names, chart.polygons, "scenario"
     if events is not None and events.obstacles and frame is not None:
+        from shapely.geometry import Polygon
+
         names, polys = [], []
         for name, ring in events.obstacles:
             lat = np.array([p[0] for p in ring])
@@ -171,7 +188,8 @@ def _scan_problems(scan: TlogScan, problems: _Problems) -> dict[str, Any]:
                          else "frames that failed to decode", bad[reason])
     if scan.timestamp_rescans:
         problems.add("timestamp_rescans", "after damage the next timestamp was implausible and "
-                     "the reader slid forward to a plausible one", scan.timestamp_rescans)
+                     "the reader slid forward to a plausible one, over "
+                     f"{scan.timestamp_scan_bytes} bytes read as nothing", scan.timestamp_rescans)
     if scan.truncated_tail_bytes:
         problems.add("truncated_last_record", "the last record is cut off "
                      f"({scan.truncated_tail_bytes} bytes left unread)", 1)
@@ -188,6 +206,70 @@ def _scan_problems(scan: TlogScan, problems: _Problems) -> dict[str, Any]:
         "bad_crc_by_type": dict(crc_types.most_common()),
         "truncated_tail_bytes": scan.truncated_tail_bytes,
         "timestamp_rescans": scan.timestamp_rescans,
+        "timestamp_scan_bytes": scan.timestamp_scan_bytes,
+        "skipped_bytes": scan.junk_bytes + scan.timestamp_scan_bytes,
+    }
+
+
+def _off_the_main_run(walls: np.ndarray) -> int:
+    """Stamps more than a day from the longest run (in log order) without such a step."""
+    breaks = np.flatnonzero(np.abs(np.diff(walls)) > IMPLAUSIBLE_WALL_S)
+    if breaks.size == 0:
+        return 0
+    edges = np.concatenate(([0], breaks + 1, [walls.size]))
+    k = int(np.argmax(np.diff(edges)))
+    level = float(np.median(walls[edges[k] : edges[k + 1]]))
+    return int((np.abs(walls - level) > IMPLAUSIBLE_WALL_S).sum())
+
+
+def _clock_problems(tb: TimeBase, walls: np.ndarray, problems: _Problems) -> None:
+    """What checking the vehicle clock and the tlog's wall clock against each other found."""
+    if not tb.vehicle_clock:
+        problems.add("no_vehicle_clock", "no message carries the vehicle's time_boot_ms: times "
+                     "are tlog wall-clock seconds from the first record", None)
+    if tb.reboots:
+        problems.add("vehicle_reboots", "the vehicle's boot time went back (a reboot); its "
+                     "clock is continued across", tb.reboots)
+    if tb.outliers:
+        problems.add("vehicle_clock_outliers", "messages whose time_boot_ms leaves the others' "
+                     "and comes back, which the wall clock does not show (corrupted values); "
+                     "they are placed by their position in the log", tb.outliers)
+    if tb.vehicle_jumps:
+        big = max(tb.vehicle_jumps, key=lambda j: j.vehicle_s)
+        problems.add("vehicle_clock_jumps", "the vehicle's boot time jumped forward by more "
+                     f"than the wall clock allows (largest {big.vehicle_s:.1f} s in "
+                     f"{big.wall_s:.1f} s of wall time); bridged by the wall time, not counted",
+                     len(tb.vehicle_jumps))
+    if tb.wall_steps:
+        big = max(tb.wall_steps, key=lambda w: abs(w.excess_wall_s))
+        problems.add("wall_clock_steps", "the tlog's wall clock stepped where the vehicle's "
+                     f"did not (largest {big.wall_s:+.1f} s against {big.vehicle_s:.1f} s of "
+                     "vehicle time: the ground station's clock was set); not counted as link "
+                     "silence", len(tb.wall_steps))
+    if walls.size:
+        odd = _off_the_main_run(walls)
+        if odd and (odd <= DAMAGED_SHARE * walls.size or not tb.wall_steps):
+            problems.add("implausible_timestamps", "tlog timestamps more than a day from the "
+                         "rest (damage, or a clock set while logging); vehicle time is used "
+                         "instead", odd)
+        early = int((walls < EARLIEST_WALL_S).sum())
+        if early:
+            problems.add("wall_clock_unset", "tlog timestamps before 2000 (the ground "
+                         "station's clock was not set, or the stamps are not Unix time): wall "
+                         "times, link gaps and the start date are unreliable", early)
+
+
+def _link_doc(link: LinkReport, threshold_s: float) -> dict[str, Any]:
+    longest = max(link.gaps, key=lambda g: g.wall_s, default=None)
+    return {
+        "heartbeat_interval_s": link.heartbeat_interval_s,
+        "gap_threshold_s": threshold_s,
+        "gaps": [{"where": g.where, "start_t_s": g.start_t_s,
+                  "wall_start_utc": _utc(g.start_wall_s), "wall_s": g.wall_s,
+                  "vehicle_s": g.vehicle_s, "clock_step_s": g.clock_step_s} for g in link.gaps],
+        "longest_gap_wall_s": longest.wall_s if longest else None,
+        "longest_gap_where": longest.where if longest else None,
+        "clock_steps_not_gaps": link.clock_steps,
     }
 
 
@@ -196,6 +278,15 @@ def _statustexts(msgs: Sequence[Any], t_s: np.ndarray) -> list[dict[str, Any]]:
              "severity_name": enum_name("MAV_SEVERITY", int(m.severity), "MAV_SEVERITY_"),
              "source": f"{m.get_srcSystem()}/{m.get_srcComponent()}", "text": str(m.text)}
             for m, t in zip(msgs, t_s, strict=True)]
+
+
+def _time_by_mode(hold_list: Sequence[gd.Hold], modes: Sequence[Span]) -> dict[str, float]:
+    """Commanded seconds by the mode in force when each stretch began."""
+    out: dict[str, float] = {}
+    for h in hold_list:
+        mode = next((s.label for s in modes if s.start_t_s <= h.start_t_s <= s.end_t_s), "")
+        out[mode or "unknown"] = out.get(mode or "unknown", 0.0) + h.end_t_s - h.start_t_s
+    return out
 
 
 def _guided(scan: TlogScan, tb: TimeBase, vehicle: Vehicle | None, modes: list[Span],
@@ -238,6 +329,7 @@ def _guided(scan: TlogScan, tb: TimeBase, vehicle: Vehicle | None, modes: list[S
             problems.add("wp_speed_unknown", "SET_ATTITUDE_TARGET thrust is a share of WP_SPEED "
                          "and the log has no PARAM_VALUE for it: commanded speed unknown", None)
         doc: dict[str, Any] = {
+            "command": GUIDED_TARGETS,
             "source": "targets",
             "targets_by_type": {k: len(v) for k, v in msgs.items() if v},
             "targets_by_kind": dict(kinds),
@@ -256,9 +348,11 @@ def _guided(scan: TlogScan, tb: TimeBase, vehicle: Vehicle | None, modes: list[S
         s_holds = []
         if not h_holds:
             return None, [], []
-        doc = {"source": f"NAV_CONTROLLER_OUTPUT.{nav_field}", "targets_by_type": {},
+        doc = {"command": WAYPOINT_BEARING,
+               "source": f"NAV_CONTROLLER_OUTPUT.{nav_field}", "targets_by_type": {},
                "targets_by_kind": {}, "targets_outside_guided": 0, "wp_speed_mps": None,
                "guid_timeout_s": None, "guid_timeout_source": None}
+    doc["commanded_in_modes_s"] = _time_by_mode(h_holds or s_holds, modes)
     doc["heading"] = gd.compare(h_holds, ht, hv, True, gd.HEADING_STEP_RAD, 180.0 / math.pi,
                                 "deg")
     doc["speed"] = gd.compare(s_holds, track.t_s, fwd, False, gd.SPEED_STEP_MPS, 1.0, "mps")
@@ -285,25 +379,17 @@ def analyze(
     timed = [m for name in TIMED_TYPES for m in _from(vehicle, scan.of(name))]
     everything = [m for msgs in scan.messages.values() for m in msgs]
     tb = build_timebase(timed, everything)
-    if not tb.vehicle_clock:
-        problems.add("no_vehicle_clock", "no message carries the vehicle's time_boot_ms: times "
-                     "are tlog wall-clock seconds from the first record", None)
-    if tb.reboots:
-        problems.add("vehicle_reboots", "the vehicle's boot time went back (a reboot); its "
-                     "clock is continued across", tb.reboots)
-    walls = np.array([m._timestamp for m in everything if m._timestamp is not None], dtype=float)
-    if walls.size:
-        median = float(np.median(walls))
-        odd = int((np.abs(walls - median) > IMPLAUSIBLE_WALL_S).sum())
-        if odd:
-            problems.add("implausible_timestamps", "tlog timestamps more than a day from the "
-                         "rest (damage); vehicle time is used instead", odd)
+    walls = np.array([m._timestamp for m in sorted(everything, key=lambda m: m._index)
+                      if m._timestamp is not None], dtype=float)
+    _clock_problems(tb, walls, problems)
 
     vhb = _from(vehicle, heartbeats) if vehicle is not None else []
     hb_t = tb.at(vhb)
     modes = mode_spans(vhb, hb_t) if vhb else []
     armed = armed_spans(vhb, hb_t) if vhb else []
-    gaps, usual = link_gaps(vhb, hb_t, link_gap_s)
+    edges = LogEdges(scan.first_tlog_s, scan.last_tlog_s, 0, max(scan.message_total - 1, 0),
+                     float(tb.at_index(np.zeros(1))[0]))
+    link = link_gaps(vhb, hb_t, link_gap_s, edges, tb.wall_steps)
 
     gpi = _from(vehicle, scan.of("GLOBAL_POSITION_INT"))
     gps = _from(vehicle, scan.of("GPS_RAW_INT"))
@@ -323,7 +409,7 @@ def analyze(
     home = _from(vehicle, scan.of("HOME_POSITION"))
     frame, frame_source = _frame(chart, events, home, track)
     xy = local_xy(track, frame) if frame is not None else np.zeros((0, 2))
-    travel = travel_summary(track, xy, heading, armed)
+    travel = travel_summary(track, xy, heading, armed, noise_floor(gps, xy))
     if travel.get("position_jumps"):
         problems.add("position_jumps", "steps between fixes faster than "
                      "200 m/s were left out of the distance", travel["position_jumps"])
@@ -349,7 +435,8 @@ def analyze(
     safety: dict[str, Any] = {"near_miss_m": near_miss_m, "obstacle_source": obstacle_source,
                               "distance_model": "point to polygon / point to point (no hulls)"}
     if frame is not None:
-        obstacle_docs = obstacle_clearances(xy, track.t_s, names, polys, near_miss_m, frame)
+        obstacle_docs = (obstacle_clearances(xy, track.t_s, names, polys, near_miss_m, frame)
+                         if polys else [])
         contact_docs = [contact_encounter(c, xy, track.t_s, near_miss_m, frame)
                         for c in contacts]
     else:
@@ -358,6 +445,12 @@ def analyze(
         for doc in contact_docs:
             pred = events.predicted_cpa.get(doc["mmsi"])
             doc["predicted_cpa_min_m"] = pred[0] if pred else None
+    clearances = [d["min_clearance_m"] for d in obstacle_docs if d["min_clearance_m"] is not None]
+    if clearances and min(clearances) > FAR_FROM_TRACK_M:
+        problems.add("obstacles_far_from_track", f"every obstacle ({obstacle_source}) is more than "
+                     f"{FAR_FROM_TRACK_M / 1000:g} km from the track (nearest "
+                     f"{min(clearances) / 1000:.1f} km): scenario far from the track, wrong file?",
+                     len(clearances))
     safety["obstacles"] = obstacle_docs
     safety["contacts"] = contact_docs
     safety["collisions"] = sum(d["collisions"] for d in obstacle_docs + contact_docs)
@@ -409,10 +502,7 @@ def analyze(
         "time_in_mode_s": time_in_mode,
         "armed": {"intervals": _span_dicts(armed, ""),
                   "total_s": float(sum(a.duration_s for a in armed))},
-        "link": {"heartbeat_interval_s": usual, "gap_threshold_s": link_gap_s,
-                 "gaps": [{"start_t_s": g.start_t_s, "wall_start_utc": _utc(g.start_wall_s),
-                           "wall_s": g.wall_s, "vehicle_s": g.vehicle_s} for g in gaps],
-                 "longest_gap_wall_s": max((g.wall_s for g in gaps), default=None)},
+        "link": _link_doc(link, link_gap_s),
         "travel": travel,
         "gps": gps_quality(gps, tb),
         "statustexts": {"count": len(texts), "items": texts},

@@ -44,6 +44,9 @@ RATE_WINDOW_S = 2.0
 """The vehicle clock's rate is the median over stretches of at least this much wall time."""
 WALL_STEP_S = 2.0
 """A wall-clock step exceeding the vehicle's step (at the log's rate) by more is a clock step."""
+SILENCE_S = 1.0
+"""Wall time between two consecutive timed messages beyond which messages between them are
+placed by their stamps, not their position in the log."""
 TIMED_TYPES = ("ATTITUDE", "GLOBAL_POSITION_INT", "SYSTEM_TIME")
 
 
@@ -51,8 +54,12 @@ TIMED_TYPES = ("ATTITUDE", "GLOBAL_POSITION_INT", "SYSTEM_TIME")
 class ClockStep:
     """A step of one clock between two consecutive vehicle-timed messages the other lacks."""
 
+    prev_index: int
+    """Log index of the timed message before the step."""
     index: int
-    """Log index of the first message after the step."""
+    """Log index of the timed message after it."""
+    start_wall_s: float
+    """Wall stamp before the step."""
     wall_s: float
     vehicle_s: float
     excess_wall_s: float
@@ -75,18 +82,41 @@ class TimeBase:
     """Forward boot-time steps the wall clock does not show (bridged, not counted as time)."""
     wall_steps: tuple[ClockStep, ...] = ()
     """Wall-clock steps the vehicle clock does not show."""
+    wall_s: np.ndarray | None = None
+    """The timed messages' tlog stamps (None when the base is the wall clock itself)."""
 
     def at(self, msgs: Sequence[Any]) -> np.ndarray:
-        """Vehicle seconds for each message (by its `_index`)."""
+        """Vehicle seconds for each message (by its `_index`, and its stamp across a silence)."""
         if not msgs:
             return np.zeros(0)
         idx = np.fromiter((m._index for m in msgs), dtype=float, count=len(msgs))
-        return self.at_index(idx)
+        wall = np.fromiter((np.nan if m._timestamp is None else m._timestamp for m in msgs),
+                           dtype=float, count=len(msgs))
+        return self.at_index(idx, wall)
 
-    def at_index(self, idx: np.ndarray) -> np.ndarray:
+    def at_index(self, idx: np.ndarray, wall_s: np.ndarray | None = None) -> np.ndarray:
+        """Vehicle seconds at log positions; with their stamps, placed by them in a silence.
+
+        Between two timed messages close in wall time, an untimed one is placed by its
+        position in the log. Across a silence (more than `SILENCE_S` of wall time between
+        them) position says nothing: a heartbeat just after a 30 s link loss would be put 15 s
+        into it. There it is placed by its stamp between theirs, when the stamp lies between.
+        """
         if self.index.size == 0:
             return np.zeros(len(idx))
-        return np.interp(idx, self.index, self.t_s)
+        t = np.interp(idx, self.index, self.t_s)
+        if wall_s is None or self.wall_s is None or self.index.size < 2:
+            return t
+        b = np.clip(np.searchsorted(self.index, idx, side="right"), 1, self.index.size - 1)
+        a = b - 1
+        wa, wb = self.wall_s[a], self.wall_s[b]
+        with np.errstate(invalid="ignore"):
+            place = ((idx > self.index[a]) & (idx < self.index[b]) & (wb - wa > SILENCE_S)
+                     & (wall_s >= wa) & (wall_s <= wb))
+        if place.any():
+            share = (wall_s[place] - wa[place]) / (wb[place] - wa[place])
+            t[place] = self.t_s[a][place] + share * (self.t_s[b][place] - self.t_s[a][place])
+        return t
 
 
 def _wall_base(stamped: Sequence[Any]) -> TimeBase:
@@ -186,7 +216,7 @@ def build_timebase(timed: Sequence[Any], everything: Sequence[Any]) -> TimeBase:
     t[0] = boot[0]
     offset, reboots, high = 0.0, 0, boot[0]
     jumps: list[ClockStep] = []
-    steps: list[ClockStep] = []
+    steps: list[tuple[int, ClockStep]] = []
     for i in range(1, len(boot)):
         db = float(boot[i] - boot[i - 1])
         dw = float(wall[i] - wall[i - 1])
@@ -197,13 +227,30 @@ def build_timebase(timed: Sequence[Any], everything: Sequence[Any]) -> TimeBase:
             if back:
                 reboots += 1
             else:
-                jumps.append(ClockStep(int(idx[i]), dw_ok, db, 0.0))
+                jumps.append(ClockStep(int(idx[i - 1]), int(idx[i]), float(wall[i - 1]), dw_ok,
+                                       db, 0.0))
             # Carry on across by the wall time it took, at the log's rate.
             gap_s = min(max(dw_ok, 0.0), MAX_REBOOT_WALL_S)
             offset = t[i - 1] + gap_s * r - boot[i]
             high = boot[i]
         elif abs(dw_ok - max(db, 0.0) / r) > WALL_STEP_S and (dw_ok < 0.0 or db < 0.5 * r * dw_ok):
-            steps.append(ClockStep(int(idx[i]), dw_ok, db, dw_ok - max(db, 0.0) / r))
+            steps.append((i, ClockStep(int(idx[i - 1]), int(idx[i]), float(wall[i - 1]), dw_ok,
+                                       db, dw_ok - max(db, 0.0) / r)))
         high = max(high, boot[i])
         t[i] = max(boot[i] + offset, t[i - 1])
-    return TimeBase(idx, t, True, reboots, rate, int((~keep).sum()), tuple(jumps), tuple(steps))
+    return TimeBase(idx, t, True, reboots, rate, int((~keep).sum()), tuple(jumps),
+                    _without_returns(steps), wall)
+
+
+def _without_returns(steps: list[tuple[int, ClockStep]]) -> tuple[ClockStep, ...]:
+    """Wall steps less those undone within a few samples: damaged stamps, not a clock set."""
+    out: list[tuple[int, ClockStep]] = []
+    for sample, step in steps:
+        if out:
+            prev_sample, prev = out[-1]
+            undone = abs(prev.excess_wall_s + step.excess_wall_s) <= WALL_STEP_S
+            if undone and sample - prev_sample <= MAX_OUTLIER_RUN:
+                out.pop()
+                continue
+        out.append((sample, step))
+    return tuple(step for _, step in out)

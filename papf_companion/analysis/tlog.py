@@ -352,15 +352,20 @@ def next_plausible_stamp(data: Any, first: int, last_s: float) -> int | None:
     start, block = s + 1, BLOCK_MIN_BYTES
     while start < end:
         stop = min(start + block, end)
-        raw = np.frombuffer(data[start : stop + TIMESTAMP_BYTES - 1], dtype=np.uint8)
-        count = stop - start
-        stamp = np.zeros(count, dtype=np.uint64)
-        for k in range(TIMESTAMP_BYTES):
-            stamp = (stamp << np.uint64(8)) | raw[k : k + count].astype(np.uint64)
-        hits = np.flatnonzero(np.abs(stamp.astype(np.float64) * 1e-6 - last_s)
-                              <= PLAUSIBLE_STEP_S)
-        if hits.size:
-            return start + int(hits[0])
+        buf = data[start : stop + TIMESTAMP_BYTES - 1]
+        best: int | None = None
+        for align in range(TIMESTAMP_BYTES):  # the stamps at start + align + 8 j, j = 0, 1, ...
+            count = (len(buf) - align) // TIMESTAMP_BYTES
+            if count <= 0:
+                continue
+            stamp = np.frombuffer(buf, dtype=">u8", count=count, offset=align)
+            hits = np.flatnonzero(np.abs(stamp.astype(np.float64) * 1e-6 - last_s)
+                                  <= PLAUSIBLE_STEP_S)
+            if hits.size:
+                at = align + TIMESTAMP_BYTES * int(hits[0])
+                best = at if best is None else min(best, at)
+        if best is not None:
+            return start + best
         start, block = stop, min(block * 4, BLOCK_MAX_BYTES)
     return None
 
@@ -380,6 +385,15 @@ def _opening_index_state(data: Any) -> _Reader:
     ofs = 0
     seen: set[int] = set()
     instanced: set[int] = set()
+    ahead = {MAGIC_V1: -1, MAGIC_V2: -1}  # the next position of each magic byte, once found
+
+    def next_magic(at: int) -> int:
+        for magic, found in ahead.items():
+            if found < at:
+                pos = data.find(bytes((magic,)), at)
+                ahead[magic] = pos if pos >= 0 else n
+        return min(ahead.values())
+
     while ofs + TIMESTAMP_BYTES + HEADER_V1_BYTES < n:
         marker = data[ofs + 8]
         payload = data[ofs + 9]
@@ -396,7 +410,8 @@ def _opening_index_state(data: Any) -> _Reader:
                 length += SIGNATURE_BYTES
             payload_at = TIMESTAMP_BYTES + HEADER_V2_BYTES
         else:
-            ofs += 1
+            # pymavlink steps one byte; jump straight to the next byte that could be a marker.
+            ofs = next_magic(ofs + TIMESTAMP_BYTES + 1) - TIMESTAMP_BYTES
             continue
         if msg_id not in seen:
             if msg_id not in _MAP:

@@ -15,10 +15,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from papf_companion.analysis.angles import wrap_pi_array
 from papf_companion.analysis.heartbeats import Span
 from papf_companion.analysis.timebase import TimeBase
 from papf_companion.analysis.vehicle import enum_name
-from papf_companion.analysis.angles import wrap_pi_array
 
 if TYPE_CHECKING:
     from papf_companion.geodesy import LocalFrame
@@ -32,6 +32,9 @@ MIN_STEP_M = 1.0
 (decimetres for a fused estimate, metres for a plain GPS) otherwise adds up to metres per
 minute on a vehicle standing still."""
 MAX_STEP_FLOOR_M = 10.0
+NOISE_FLOOR_SIGMAS = 7.0
+MAD_TO_SIGMA = 1.4826
+"""Median absolute deviation to standard deviation, for normal noise."""
 MIN_TURN_DT_S = 0.02
 MOVING_SPEED_MPS = 0.2
 
@@ -157,15 +160,37 @@ def _within(t_s: np.ndarray, spans: Sequence[Span]) -> np.ndarray:
     return inside
 
 
-def noise_floor(gps: Sequence[Any]) -> float:
-    """The distance noise floor: the GPS's median reported horizontal accuracy, at least 1 m.
+def position_noise_m(xy_m: np.ndarray) -> float:
+    """The white noise on the positions, per axis, from their second differences.
 
-    GPS_RAW_INT.h_acc (mm, MAVLink 2; 0 when not reported) says how far a fix may wander.
+    Three consecutive fixes of a vehicle that moves smoothly lie nearly on a line, so
+    x[i+1] - 2 x[i] + x[i-1] is mostly noise, with six times its variance; a median keeps
+    turns and glitches out of it. About 0 for an autopilot's fused estimate.
+    """
+    if len(xy_m) < 3:
+        return 0.0
+    d2 = xy_m[2:] - 2.0 * xy_m[1:-1] + xy_m[:-2]
+    d2 = d2[np.isfinite(d2).all(axis=1)]
+    if d2.size == 0:
+        return 0.0
+    mad = np.median(np.abs(d2 - np.median(d2, axis=0)), axis=0)
+    return float(np.mean(MAD_TO_SIGMA * mad) / math.sqrt(6.0))
+
+
+def noise_floor(gps: Sequence[Any], xy_m: np.ndarray | None = None) -> float:
+    """How far a fix must move from the last counted one to count as travel.
+
+    At least 1 m; at least the GPS's median reported horizontal accuracy
+    (GPS_RAW_INT.h_acc, mm, MAVLink 2; 0 when not reported); and at least 7 times the
+    positions' white noise, so that two noisy fixes of a standing vehicle are this far apart
+    less than once in 10^5 (the distance between them is Rayleigh distributed) and a straight
+    run comes out at most 2 % long. At most 10 m.
     """
     acc = np.array([getattr(m, "h_acc", 0) for m in gps], dtype=float) / 1000.0
     acc = acc[np.isfinite(acc) & (acc > 0.0)]
-    median = float(np.median(acc)) if acc.size else 0.0
-    return min(max(MIN_STEP_M, median), MAX_STEP_FLOOR_M)
+    reported = float(np.median(acc)) if acc.size else 0.0
+    white = NOISE_FLOOR_SIGMAS * position_noise_m(xy_m) if xy_m is not None else 0.0
+    return min(max(MIN_STEP_M, reported, white), MAX_STEP_FLOOR_M)
 
 
 def path_length(xy_m: np.ndarray, t_s: np.ndarray, floor_m: float) -> tuple[float, float, int]:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 import struct
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -52,6 +52,9 @@ class Reference:
     counts: Counter[str] = field(default_factory=Counter)
     bad_reasons: Counter[str] = field(default_factory=Counter)
     kept: dict[str, list[Any]] = field(default_factory=dict)
+    first_timestamp: float | None = None
+    last_timestamp: float | None = None
+    """tlog stamps of the first and last good message."""
 
     def of(self, name: str) -> list[Any]:
         return self.kept.get(name, [])
@@ -72,6 +75,9 @@ def pymavlink_read(path: Path) -> Reference:
                     ref.bad_reasons[msg.reason] += 1
                     continue
                 ref.counts[kind] += 1
+                if ref.first_timestamp is None:
+                    ref.first_timestamp = msg._timestamp
+                ref.last_timestamp = msg._timestamp
                 if kind in KEPT_TYPES:
                     ref.kept.setdefault(kind, []).append(msg)
         finally:
@@ -129,4 +135,42 @@ def simple_log(seconds: int = 10, rate_hz: int = 5, with_position: bool = True) 
             east_m = t_ms / 1000.0
             lon = -1.0 + east_m / (111_320.0 * 0.6427876)
             out += record(position(mav, t_ms, 50.0, lon, 0.0, 1.0, 9000), t_us + 20)
+    return bytes(out)
+
+
+def gcs_heartbeat(mav: mavlink.MAVLink) -> bytes:
+    msg = mavlink.MAVLink_heartbeat_message(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID,
+                                            0, 0, 0, 3)
+    return bytes(msg.pack(mav))
+
+
+def boat_log(
+    n: int = 400,
+    dt_s: float = 0.1,
+    boot_ms: Callable[[int], int] | None = None,
+    wall_s: Callable[[int], float] | None = None,
+    vehicle: Callable[[int], bool] = lambda i: True,
+    gcs_every: int = 0,
+) -> bytes:
+    """n samples dt_s apart of a boat going north at about 1.1 m/s from 50 N, 1.2 W.
+
+    Each sample has the vehicle's GLOBAL_POSITION_INT and ATTITUDE, every tenth a vehicle
+    heartbeat (GUIDED, armed) first; `boot_ms(i)` and `wall_s(i)` replace the sample's
+    time_boot_ms and tlog stamp (default: both at 1x from 1 s / T0), `vehicle(i)` False leaves
+    the vehicle out of sample i, and `gcs_every` adds a ground station heartbeat every so many
+    samples (whether the vehicle is heard or not).
+    """
+    mav, gcs = packer(), packer(255, 190)
+    out = bytearray()
+    for i in range(n):
+        t_ms = boot_ms(i) if boot_ms else 1000 + round(i * dt_s * 1000)
+        t_us = round((wall_s(i) if wall_s else T0_US * 1e-6 + i * dt_s) * 1e6)
+        if gcs_every and i % gcs_every == 0:
+            out += record(gcs_heartbeat(gcs), t_us)
+        if not vehicle(i):
+            continue
+        if i % 10 == 0:
+            out += record(heartbeat(mav, custom_mode=15, armed=True), t_us)
+        out += record(position(mav, t_ms, 50.0 + i * 1e-6, -1.2, 1.1, 0.0, 0), t_us)
+        out += record(attitude(mav, t_ms, 0.0), t_us)
     return bytes(out)

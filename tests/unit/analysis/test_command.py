@@ -6,6 +6,7 @@ import csv
 import inspect
 import io
 import json
+import os
 import random
 from pathlib import Path
 
@@ -166,3 +167,51 @@ def test_progress_bar_only_for_slow_reads() -> None:
     fast(100, 100)
     fast.close()
     assert quick.getvalue() == ""
+
+
+def test_csv_lines_and_wildcards_as_mavlogdump(tmp_path: Path, capsys) -> None:
+    log = tmp_path / "run.tlog"
+    log.write_bytes(simple_log(seconds=3, rate_hz=5))
+    code, _, err = _run(capsys, str(log), "--out", str(tmp_path / "o"), "--no-figures",
+                        "--csv", "global_*,att*,HEARTBEAT,VFR_HUD")
+    assert code == 0, err
+    raw = (tmp_path / "o" / "messages.csv").read_bytes()
+    assert b"\r" not in raw and raw.endswith(b"\n")  # "\n" ends each line, as mavlogdump's
+    header = raw.split(b"\n")[0].decode().split(",")
+    blocks = list(dict.fromkeys(h.split(".")[0] for h in header[1:]))
+    # A wildcard's matches that the log has (in alphabetical order), then the named types,
+    # which keep their columns even without a message (VFR_HUD).
+    assert blocks == ["GLOBAL_POSITION_INT", "ATTITUDE", "HEARTBEAT", "VFR_HUD"]
+    assert len(raw.split(b"\n")) - 2 == 3 + 15 + 15
+    code, _, err = _run(capsys, str(log), "--out", str(tmp_path / "p"), "--csv", "NOPE_*")
+    assert code == 2 and "'NOPE_*' matches no message type" in err
+
+
+def test_a_pipe_is_not_a_regular_file(tmp_path: Path, capsys) -> None:
+    fifo = tmp_path / "live.tlog"
+    os.mkfifo(fifo)
+    code, _, err = _run(capsys, str(fifo), "--out", str(tmp_path / "o"))
+    assert code == 2 and "not a regular file" in err and "empty" not in err
+
+
+def test_a_scenario_far_from_the_track_is_a_problem(tmp_path: Path, capsys) -> None:
+    log = tmp_path / "run.tlog"
+    log.write_bytes(simple_log(seconds=5, rate_hz=5))  # near 50 N, 1 W
+    chart = tmp_path / "elsewhere.yaml"
+    chart.write_text(
+        "home: {lat_deg: 50.2, lon_deg: -1.0}\n"  # 22 km north
+        "obstacles:\n"
+        "  - name: rock\n"
+        "    polygon: [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]\n"
+        "traffic: []\n")
+    code, text, err = _run(capsys, str(log), "--scenario", str(chart), "--out",
+                           str(tmp_path / "o"), "--no-figures")
+    assert code == 0, err
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    [problem] = [p for p in s["problems"] if p["kind"] == "obstacles_far_from_track"]
+    assert "wrong file?" in problem["detail"] and problem["count"] == 1
+    assert "obstacles_far_from_track" in text
+    code, _, _ = _run(capsys, str(log), "--scenario", str(_scenario(tmp_path)), "--out",
+                      str(tmp_path / "p"), "--no-figures")
+    s = json.loads((tmp_path / "p" / "summary.json").read_text())
+    assert "obstacles_far_from_track" not in {p["kind"] for p in s["problems"]}

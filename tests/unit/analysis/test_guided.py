@@ -126,3 +126,46 @@ def test_nav_bearing_or_target_bearing() -> None:
 
     assert gd.nav_heading_field([nco(0, 90)] * 19 + [nco(5, 90)]) == "target_bearing"
     assert gd.nav_heading_field([nco(90, 90)] * 5) == "nav_bearing"
+
+
+def _smooth(delay_s: float, period_s: float = 20.0) -> tuple[list[gd.Hold], np.ndarray, np.ndarray]:
+    """A heading command weaving +-30 deg in 0.1 s holds (never a 10 deg step), followed by a
+    vehicle `delay_s` behind it, sampled at 20 Hz."""
+    def command(t: np.ndarray) -> np.ndarray:
+        return np.radians(30.0) * np.sin(2 * math.pi * t / period_s)
+
+    starts = np.arange(0.0, 60.0, 0.1)
+    holds = [gd.Hold(float(a), float(a + 0.1), float(command(np.array([a]))[0])) for a in starts]
+    t = np.arange(0.0, 60.0, 0.05)
+    held = command(np.floor(t / 0.1) * 0.1)  # the command as held, then delayed
+    return holds, t, np.interp(t - delay_s, t, held, left=held[0])
+
+
+def test_lag_of_a_smooth_command_without_steps() -> None:
+    holds, t, v = _smooth(0.8)
+    out = gd.compare(holds, t, v, True, math.radians(10.0), 180 / math.pi, "deg")
+    assert out is not None
+    r = out["response"]
+    assert r["steps"] == 0 and r["delay_s"] is None  # nothing for the step method
+    assert r["lag_method"] == "least-error shift"
+    assert r["lag_s"] == pytest.approx(0.8, abs=0.03)
+
+
+def test_no_lag_from_a_command_that_does_not_change_or_a_lag_beyond_reach() -> None:
+    t = np.arange(0.0, 30.0, 0.05)
+    flat = gd.compare([gd.Hold(0.0, 30.0, 0.5)], t, np.full_like(t, 0.4), True,
+                      math.radians(10.0), 1.0, "rad")
+    assert flat is not None and flat["response"]["lag_s"] is None
+    assert flat["response"]["lag_method"] is None
+    holds, t, v = _smooth(7.0, period_s=40.0)
+    assert gd.best_shift(holds, t, v, True, math.radians(10.0)) is None
+
+
+def test_the_step_method_is_named_when_there_are_steps() -> None:
+    t = np.arange(0.0, 30.0, 0.05)
+    v = np.where(t < 10.5, 0.0, 1.0 - np.exp(-(t - 10.5) / 1.0))
+    out = gd.compare([gd.Hold(0.0, 10.0, 0.0), gd.Hold(10.0, 30.0, 1.0)], t, v, True,
+                     math.radians(10.0), 1.0, "rad")
+    assert out is not None
+    r = out["response"]
+    assert r["lag_method"] == "step onsets" and r["lag_s"] == r["delay_s"]["median"]

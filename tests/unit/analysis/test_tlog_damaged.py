@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 import random
 import struct
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -128,6 +129,38 @@ def test_junk_before_the_first_record(tmp_path: Path) -> None:
     assert scan.junk_bytes > 0
     assert scan.message_total >= len(recs) - 1
     _same_as_pymavlink(path)
+
+
+@pytest.mark.parametrize("junk", [bytes(100), bytes(5000), random.Random(5).randbytes(3000)])
+def test_long_junk_is_slid_over_as_pymavlink_does(tmp_path: Path, junk: bytes) -> None:
+    # Longer than the windows tried one by one: the block search must find the same stamp.
+    recs = _records(simple_log(seconds=3, rate_hz=5))
+    path = _write(tmp_path, b"".join(recs[:10]) + junk + b"".join(recs[10:]))
+    scan = read_tlog(path, ("GLOBAL_POSITION_INT",))
+    assert scan.of("GLOBAL_POSITION_INT")[-1].time_boot_ms == 3800
+    _same_as_pymavlink(path)
+
+
+@pytest.mark.parametrize("pad", [3000, 4_000_000])
+def test_every_byte_of_padding_is_counted(pad: int) -> None:
+    # A log with zeros appended (a recorder that preallocated its file): after the last
+    # record, 8 bytes are read as a stamp, junk follows, then the stamp search runs to the end.
+    data = simple_log(seconds=3, rate_hz=5) + bytes(pad)
+    start = time.perf_counter()
+    scan = scan_tlog_bytes(data)
+    elapsed = time.perf_counter() - start
+    assert scan.message_total == 15 + 15 + 3
+    assert scan.junk_bytes > 0 and scan.timestamp_rescans == 1
+    assert 8 + scan.junk_bytes + scan.timestamp_scan_bytes == pad
+    assert elapsed < 0.5  # megabytes of junk are not a Python loop per byte
+
+
+def test_padding_reaches_the_summary() -> None:
+    data = simple_log(seconds=3, rate_hz=5) + bytes(3000)
+    s = analyze(scan_tlog_bytes(data, WANTED_TYPES), file_name="padded.tlog").summary
+    assert s["bad_data"]["skipped_bytes"] == 3000 - 8
+    [rescan] = [p for p in s["problems"] if p["kind"] == "timestamp_rescans"]
+    assert f"{s['bad_data']['timestamp_scan_bytes']} bytes" in rescan["detail"]
 
 
 def test_bad_crc_is_skipped_and_named(tmp_path: Path) -> None:

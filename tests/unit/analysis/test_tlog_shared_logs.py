@@ -5,31 +5,34 @@ from __future__ import annotations
 from collections import Counter
 
 import pytest
-from unit.analysis.logbuild import KEPT_TYPES, SHARED_LOGS, TLOG_DIR
+from unit.analysis.logbuild import KEPT_TYPES, SHARED_LOGS
 
-from papf_companion.analysis.tlog import BAD_PREFIX, read_tlog
+from papf_companion.analysis.summary import WANTED_TYPES
+from papf_companion.analysis.tlog import BAD_PREFIX
 
 
 def test_every_shared_log_is_there() -> None:
     assert len(SHARED_LOGS) >= 5
+    assert set(KEPT_TYPES) <= set(WANTED_TYPES)  # so one scan serves both checks
 
 
 @pytest.mark.parametrize("name", SHARED_LOGS)
-def test_counts_and_bad_data_equal_pymavlink(name: str, reference) -> None:
+def test_counts_and_bad_data_equal_pymavlink(name: str, reference, shared_scan) -> None:
     ref = reference(name)
-    scan = read_tlog(TLOG_DIR / name, sorted(KEPT_TYPES))
+    scan = shared_scan(name)
     assert scan.counts == dict(ref.counts)
     assert scan.message_total == sum(ref.counts.values())
     mine = Counter(scan.bad_reasons)
     if scan.bad_data.get(BAD_PREFIX):
         mine["Bad prefix"] = scan.bad_data[BAD_PREFIX]
     assert mine == ref.bad_reasons
+    assert (scan.first_tlog_s, scan.last_tlog_s) == (ref.first_timestamp, ref.last_timestamp)
 
 
 @pytest.mark.parametrize("name", SHARED_LOGS)
-def test_decoded_values_equal_pymavlink(name: str, reference) -> None:
+def test_decoded_values_equal_pymavlink(name: str, reference, shared_scan) -> None:
     ref = reference(name)
-    scan = read_tlog(TLOG_DIR / name, sorted(KEPT_TYPES))
+    scan = shared_scan(name)
     for kind in KEPT_TYPES:
         expected = [(m._timestamp, m.get_srcSystem(), m.get_srcComponent(), m.to_dict())
                     for m in ref.of(kind)]

@@ -6,8 +6,14 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from papf_companion.analysis.heartbeats import armed_spans, link_gaps, mode_name, mode_spans
-from papf_companion.analysis.timebase import build_timebase
+from papf_companion.analysis.heartbeats import (
+    LogEdges,
+    armed_spans,
+    link_gaps,
+    mode_name,
+    mode_spans,
+)
+from papf_companion.analysis.timebase import ClockStep, build_timebase
 from papf_companion.analysis.vehicle import decode_sw_version, firmware, identify_vehicle
 
 
@@ -58,12 +64,34 @@ def test_firmware_from_the_banner_when_there_is_no_autopilot_version() -> None:
     texts = [_text("AT-0001: ArduRover V9.9.9 not the vehicle", 250),
              _text("ArduRover V4.7.0-dev (90700977)")]
     fw = firmware([], texts, v)
-    assert fw == {"name": "ArduRover", "version": "4.7.0", "release": "dev",
-                  "git_hash": "90700977", "banner": "ArduRover V4.7.0-dev (90700977)",
-                  "source": "STATUSTEXT"}
+    assert fw == {"name": "ArduRover", "name_source": "STATUSTEXT", "version": "4.7.0",
+                  "release": "dev", "git_hash": "90700977",
+                  "banner": "ArduRover V4.7.0-dev (90700977)", "source": "STATUSTEXT"}
     sub = firmware([], [_text("ArduSub V4.1.1 BETA5 (66c674c1)")], v)
     assert sub is not None and (sub["version"], sub["release"]) == ("4.1.1", "beta5")
     assert firmware([], [_text("PreArm: Need 3D Fix")], v) is None
+
+
+def _version(sw: int, sysid: int = 1):
+    msg = mavlink.MAVLink_autopilot_version_message(0, sw, 0, 0, 0, [0x39, 0x30, 0x37, 0] * 2,
+                                                    [0] * 8, [0] * 8, 0, 0, 0)
+    msg._header = mavlink.MAVLink_header(148, 0, 0, 0, 0, sysid, 1)
+    return msg
+
+
+@pytest.mark.parametrize(("mav_type", "name"), [
+    (mavlink.MAV_TYPE_SURFACE_BOAT, "ArduRover"), (mavlink.MAV_TYPE_GROUND_ROVER, "ArduRover"),
+    (mavlink.MAV_TYPE_HEXAROTOR, "ArduCopter"), (mavlink.MAV_TYPE_FIXED_WING, "ArduPlane"),
+    (mavlink.MAV_TYPE_SUBMARINE, "ArduSub"), (mavlink.MAV_TYPE_GENERIC, None),
+])
+def test_firmware_name_from_the_vehicle_type_without_a_banner(mav_type: int,
+                                                              name: str | None) -> None:
+    v = identify_vehicle([_hb(1, 1, mav_type)])
+    fw = firmware([_version(0x04070000)], [], v)
+    assert fw is not None and (fw["name"], fw["version"], fw["release"]) == (name, "4.7.0", "dev")
+    assert fw["name_source"] == ("vehicle type" if name else None)
+    px4 = identify_vehicle([_hb(1, 1, mav_type, autopilot=mavlink.MAV_AUTOPILOT_PX4)])
+    assert firmware([_version(0x04070000)], [], px4)["name"] is None  # not ArduPilot's names
 
 
 @pytest.mark.parametrize(("mav_type", "custom_mode", "name"), [
@@ -94,13 +122,42 @@ def test_mode_and_armed_spans() -> None:
 
 def test_link_gaps_beyond_the_usual_interval() -> None:
     wall = [0.0, 1.0, 2.02, 2.98, 4.0, 7.5, 8.5, 9.5]  # 1 Hz with jitter, one 3.5 s silence
-    hbs = [_hb(1, 1, 11, t=w) for w in wall]
-    gaps, usual = link_gaps(hbs, np.array(wall) * 2.0, threshold_s=1.0)
-    assert usual == pytest.approx(1.0, abs=0.03)
-    assert [(g.start_wall_s, g.wall_s, g.vehicle_s) for g in gaps] == [(4.0, 3.5, 7.0)]
+    hbs = [_hb(1, 1, 11, t=w, index=i) for i, w in enumerate(wall)]
+    link = link_gaps(hbs, np.array(wall) * 2.0, threshold_s=1.0)
+    assert link.heartbeat_interval_s == pytest.approx(1.0, abs=0.03)
+    assert [(g.start_wall_s, g.wall_s, g.vehicle_s, g.where) for g in link.gaps] == [
+        (4.0, 3.5, 7.0, "between")]
     fast = [i * 0.1 for i in range(20)] + [3.2 + i * 0.1 for i in range(5)]  # 10 Hz, 1.3 s hole
-    gaps, _ = link_gaps([_hb(1, 1, 11, t=w) for w in fast], np.array(fast))
-    assert len(gaps) == 1 and gaps[0].wall_s == pytest.approx(1.3)
+    link = link_gaps([_hb(1, 1, 11, t=w, index=i) for i, w in enumerate(fast)], np.array(fast))
+    assert len(link.gaps) == 1 and link.gaps[0].wall_s == pytest.approx(1.3)
+
+
+def test_link_gaps_at_the_edges_of_the_log() -> None:
+    # The log runs from wall 0 to 100 s; the vehicle is heard from 10 s to 40 s only.
+    wall = [10.0 + i for i in range(31)]
+    hbs = [_hb(1, 1, 11, t=w, index=5 + i) for i, w in enumerate(wall)]
+    edges = LogEdges(0.0, 100.0, 0, 200, 0.0)
+    link = link_gaps(hbs, np.array(wall), 1.0, edges)
+    assert [(g.where, g.start_wall_s, g.wall_s, g.vehicle_s) for g in link.gaps] == [
+        ("start", 0.0, 10.0, None), ("end", 40.0, 60.0, None)]
+    # Heard to the last record: no gap at either edge.
+    assert link_gaps(hbs, np.array(wall), 1.0, LogEdges(9.5, 40.2, 0, 40, 0.0)).gaps == []
+
+
+def test_a_wall_clock_step_is_no_link_gap() -> None:
+    # 1 Hz heartbeats; the ground station's clock steps +3600 s between the 5th and 6th.
+    wall = [float(i) if i < 5 else i + 3600.0 for i in range(10)]
+    hbs = [_hb(1, 1, 11, t=w, index=10 * i) for i, w in enumerate(wall)]
+    step = ClockStep(prev_index=41, index=49, start_wall_s=4.5, wall_s=3600.5, vehicle_s=0.5,
+                     excess_wall_s=3600.0)
+    link = link_gaps(hbs, np.arange(10.0), 1.0, None, [step])
+    assert link.gaps == [] and link.clock_steps == 1
+    # A real silence with the step inside it is still a gap, less the step.
+    wall[5:] = [w + 5.0 for w in wall[5:]]
+    link = link_gaps([_hb(1, 1, 11, t=w, index=10 * i) for i, w in enumerate(wall)],
+                     np.arange(10.0), 1.0, None, [step])
+    [gap] = link.gaps
+    assert gap.wall_s == pytest.approx(6.0) and gap.clock_step_s == pytest.approx(3600.0)
 
 
 def _timed(boot_ms: int, wall: float, index: int):
