@@ -13,6 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 PLANNER_HOLD_STATUSES = ("stalled", "no_safe_command", "inside_obstacle")
+SILENCE_GRACE_S = 1.0
+"""Extra age allowed while the whole link is silent (see SafetyLayer.check_inputs)."""
 
 
 @dataclass(frozen=True)
@@ -36,15 +38,26 @@ class SafetyLayer:
         self._hold_sent = False
 
     def check_inputs(self, link_up: bool, estimate_valid: bool, estimate_age_s: float,
-                     estimate_reason: str) -> str:
-        """The cause that forbids steering before planning, or ''."""
+                     estimate_reason: str, silence_s: float = 0.0) -> str:
+        """The cause that forbids steering before planning, or ''.
+
+        `silence_s`: how long nothing at all has arrived from the vehicle. A position is
+        stale when it is older than the limit measured against the vehicle's newest message
+        (positions stopped while the rest flows: a GPS fault), or older than the limit plus
+        SILENCE_GRACE_S against the running clock (everything stopped). The grace keeps a
+        simulator that pauses for a few wall milliseconds at a large speed-up from reading as
+        a GPS fault, while a real boat still stops steering within 2 s of total silence and
+        the link timeout follows.
+        """
         if self.latched_cause:
             return self.latched_cause
         if not link_up:
             return "link lost"
         if not estimate_valid:
             return f"own-ship estimate invalid: {estimate_reason or 'no fix'}"
-        if estimate_age_s > self.max_estimate_age_s:
+        age_vs_messages = estimate_age_s - max(0.0, silence_s)
+        if (age_vs_messages > self.max_estimate_age_s
+                or estimate_age_s > self.max_estimate_age_s + SILENCE_GRACE_S):
             return (f"own-ship position is {estimate_age_s:.1f} s old "
                     f"(limit {self.max_estimate_age_s:g} s)")
         return ""

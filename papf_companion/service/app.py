@@ -532,11 +532,13 @@ class CompanionService:
 
     def _decide_and_steer(self, now: float, est: Any) -> None:
         st = self.status
+        newest = self.clock.last_observed_s
         cause = self.safety.check_inputs(
             st.link_up,
             est is not None and est.valid,
             est.position_age_s if est is not None else math.inf,
             est.reason if est is not None else "no position yet",
+            silence_s=now - newest if newest is not None else 0.0,
         )
         in_guided = st.mode == GUIDED
         # HOLD is ours to ask for only while we are the ones steering this vehicle: a vehicle

@@ -25,7 +25,13 @@ class VehicleClock:
         self._anchor_wall_s = 0.0
         self._last_now_s = 0.0
         self._first_wall_s: float | None = None
+        self._newest_s: float | None = None
         self.reboots = 0
+
+    @property
+    def last_observed_s(self) -> float | None:
+        """The newest vehicle timestamp seen (None before the first)."""
+        return self._newest_s
 
     @property
     def synced(self) -> bool:
@@ -35,6 +41,9 @@ class VehicleClock:
     def observe(self, time_boot_ms: int, wall_s: float) -> bool:
         """Take a vehicle timestamp; returns True when it reveals a reboot (clock reset)."""
         vehicle_s = time_boot_ms / 1000.0
+        if self._newest_s is None or vehicle_s > self._newest_s or vehicle_s < (
+                self._newest_s - REBOOT_JUMP_S):
+            self._newest_s = vehicle_s
         if self._anchor_vehicle_s is None:
             self._anchor_vehicle_s, self._anchor_wall_s = vehicle_s, wall_s
             self._last_now_s = max(self._last_now_s, vehicle_s)

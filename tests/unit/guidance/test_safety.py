@@ -40,3 +40,13 @@ def test_planner_failures_latch_until_reset() -> None:
     assert s.planner_cause("ok", "") == ""
     s.reset_latch()
     assert s.check_inputs(True, True, 0.0, "") == ""
+
+
+def test_age_is_judged_against_the_newest_message_with_a_grace_for_silence() -> None:
+    s = SafetyLayer(max_estimate_age_s=1.0)
+    # positions 1.5 s old while other messages kept coming: a GPS fault
+    assert "old" in s.check_inputs(True, True, 1.5, "", silence_s=0.1)
+    # 1.5 s old because nothing at all arrived for 1.4 s (a pause): not yet
+    assert s.check_inputs(True, True, 1.5, "", silence_s=1.4) == ""
+    # total silence beyond the grace: stale all the same
+    assert "old" in s.check_inputs(True, True, 2.1, "", silence_s=2.1)

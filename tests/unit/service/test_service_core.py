@@ -172,9 +172,10 @@ def test_link_loss_stops_steering(service) -> None:
     for i in range(1, 40):  # nothing at all arrives for 8 s
         wall.t = 1000.0 + 2.8 + 0.2 * i
         svc.tick()
-    assert len(targets(sent)) - n <= 6
-    assert any(e["reason"] == "link lost" for e in svc.status.failsafe_events) or any(
-        "old" in e["reason"] for e in svc.status.failsafe_events)
+    # total silence: dead reckoning for at most max_estimate_age_s + SILENCE_GRACE_S = 2 s
+    assert len(targets(sent)) - n <= 11
+    reasons = [e["reason"] for e in svc.status.failsafe_events]
+    assert reasons and any(w in reasons[0] for w in ("link lost", "old", "invalid"))
     assert not svc.link.connected
 
 
@@ -192,7 +193,7 @@ def test_a_vehicle_found_in_guided_is_not_put_in_hold_before_we_ever_steered(ser
 
 
 def test_a_vehicle_up_for_minutes_is_not_taken_for_a_lost_link(service) -> None:
-    svc, sent, wall = service
+    svc, _sent, wall = service
     wall.t = 1000.0
     svc.on_message(heartbeat(15, True))  # no timestamp: timed on the unsynced clock
     wall.t = 1000.05
