@@ -109,13 +109,16 @@ def run(logs: list[Path], repeats: int) -> dict[str, object]:
     net = {tool: total[tool] - startup[tool] * len(logs) for tool in TOOLS}
     result: dict[str, object] = {"messages_total": total_n, "total_s": {
         tool: round(v, 3) for tool, v in total.items()}}
+    measurable = all(v > 0 for v in net.values())  # not for logs as small as the one-record one
     for tool in TOOLS:
         result[f"{tool}_msgs_per_s"] = round(total_n / total[tool])
-        result[f"{tool}_msgs_per_s_without_startup"] = round(total_n / net[tool])
+        result[f"{tool}_msgs_per_s_without_startup"] = (round(total_n / net[tool])
+                                                        if measurable else None)
     for tool in ANALYZE_TOOLS:
         ratio = total["mavlogdump"] / total[tool]
         result[f"{tool}_ratio"] = round(ratio, 2)
-        result[f"{tool}_ratio_without_startup"] = round(net["mavlogdump"] / net[tool], 2)
+        result[f"{tool}_ratio_without_startup"] = (round(net["mavlogdump"] / net[tool], 2)
+                                                   if measurable else None)
         result[f"{tool}_meets_target"] = bool(ratio >= TARGET_RATIO)
     result.update({"startup_s": {tool: round(v, 3) for tool, v in startup.items()},
                    "target_ratio": TARGET_RATIO, "files": per_file, "_repeats": repeats})
@@ -147,11 +150,12 @@ def print_table(r: dict[str, object]) -> None:
     assert isinstance(su, dict)
     print(f"start-up (one-record log): mavlogdump {su['mavlogdump']:.2f} s, analyze "
           f"{su['analyze']:.2f} s, analyze --no-figures {su['analyze_no_figures']:.2f} s")
-    print(f"without start-up: mavlogdump {r['mavlogdump_msgs_per_s_without_startup']} msg/s, "
-          f"analyze {r['analyze_msgs_per_s_without_startup']} msg/s (ratio "
-          f"{r['analyze_ratio_without_startup']:.2f}), --no-figures "
-          f"{r['analyze_no_figures_msgs_per_s_without_startup']} msg/s (ratio "
-          f"{r['analyze_no_figures_ratio_without_startup']:.2f})")
+    if r["analyze_ratio_without_startup"] is not None:
+        print(f"without start-up: mavlogdump {r['mavlogdump_msgs_per_s_without_startup']} msg/s, "
+              f"analyze {r['analyze_msgs_per_s_without_startup']} msg/s (ratio "
+              f"{r['analyze_ratio_without_startup']:.2f}), --no-figures "
+              f"{r['analyze_no_figures_msgs_per_s_without_startup']} msg/s (ratio "
+              f"{r['analyze_no_figures_ratio_without_startup']:.2f})")
     for tool in ANALYZE_TOOLS:
         verdict = "meets" if r[f"{tool}_meets_target"] else "misses"
         print(f"{LABELS[tool]}: {r[f'{tool}_ratio']:.2f}x mavlogdump's total throughput "

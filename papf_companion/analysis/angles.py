@@ -1,6 +1,6 @@
 """Angle wrapping for the analysis, in the project's convention: results in (-pi, pi].
 
-The planner has the same helpers, but importing anything from `papf_companion.planning` loads
+The planner has the same functions, but importing anything from `papf_companion.planning` loads
 the whole planner and shapely, which a log without obstacles never needs; `atan2(sin, cos)`
 is the wrap numpy and the math module already give.
 """

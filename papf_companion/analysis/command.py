@@ -1,7 +1,8 @@
 """`papf-companion analyze LOG.tlog`: summary.json, track.png, timeseries.png, optional CSV.
 
-Every input mistake (no such file, an empty file, not a tlog, a bad scenario, an unknown --csv
-type, an output directory that cannot be written) is one line on stderr and exit status 2.
+Every input mistake (no such file, an empty file, a pipe or device, not a tlog, a bad scenario,
+an unknown --csv type, an output directory that cannot be written) is one line on stderr and
+exit status 2.
 """
 
 from __future__ import annotations

@@ -344,14 +344,14 @@ def nav_holds(
 ) -> list[Hold]:
     """NAV_CONTROLLER_OUTPUT's bearing as a heading command while the vehicle navigates."""
     out: list[Hold] = []
-    for i, (msg, t) in enumerate(zip(nco, t_s, strict=True)):
-        until = navigating(float(t))
+    values = compass_deg_to_enu_rad(np.array([float(getattr(m, field)) for m in nco]))
+    for i, (t, value) in enumerate(zip(t_s.tolist(), values.tolist(), strict=True)):
+        until = navigating(t)
         if until is None:
             continue
         end = min(until, float(t_s[i + 1])) if i + 1 < len(t_s) else until
         if end <= t:
             continue
-        value = float(compass_deg_to_enu_rad(np.array([float(getattr(msg, field))]))[0])
         if out and abs(out[-1].end_t_s - t) <= 1e-6 and abs(wrap_pi(value - out[-1].value)) \
                 <= HEADING_SAME_RAD:
             out[-1] = Hold(out[-1].start_t_s, end, out[-1].value)

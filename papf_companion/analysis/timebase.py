@@ -139,28 +139,38 @@ def window_rate(boot_s: np.ndarray, wall_s: np.ndarray) -> float | None:
     """Vehicle seconds per wall second: the median over consecutive stretches of >= 2 s wall.
 
     A median, so a reboot, a jump, an outlier or a wall-clock step spoils only the one or two
-    stretches it falls in; stretches where either clock went back are left out.
+    stretches it falls in; stretches where the vehicle clock went back are left out, and the
+    wall clock going back by more than a clock step starts the stretches afresh.
     """
     ok = np.isfinite(wall_s)
     b, w = boot_s[ok], wall_s[ok]
     ratios: list[float] = []
-    start = 0
-    for i in range(1, len(b)):
-        dw = w[i] - w[start]
-        if dw < 0.0:
-            start = i
-        elif dw >= RATE_WINDOW_S:
-            db = b[i] - b[start]
+    cuts = np.flatnonzero(np.diff(w) < -WALL_STEP_S) + 1
+    for lo, hi in zip(np.r_[0, cuts], np.r_[cuts, len(w)], strict=True):
+        seg_w = np.maximum.accumulate(w[lo:hi])  # small reorderings do not end a stretch
+        seg_b = b[lo:hi]
+        start = 0
+        while True:
+            end = int(np.searchsorted(seg_w, seg_w[start] + RATE_WINDOW_S, side="left"))
+            if end >= len(seg_w):
+                break
+            db = float(seg_b[end] - seg_b[start])
             if db > 0.0:
-                ratios.append(float(db / dw))
-            start = i
+                ratios.append(db / float(seg_w[end] - seg_w[start]))
+            start = end
     return float(np.median(ratios)) if ratios else None
+
+
+def _allowed_s(d_wall_s: np.ndarray | float, rate: float) -> np.ndarray:
+    """The most the vehicle clock may move while the wall clock moves by d_wall_s."""
+    wall = np.asarray(d_wall_s, dtype=float)
+    wall = np.where(np.isfinite(wall) & (wall > 0.0), wall, 0.0)  # NaN, negative allow nothing
+    return JUMP_S + RATE_TOLERANCE * rate * wall
 
 
 def _consistent(d_boot_s: float, d_wall_s: float, rate: float) -> bool:
     """Could the vehicle clock have moved by d_boot_s while the wall clock moved by d_wall_s?"""
-    wall = d_wall_s if d_wall_s > 0.0 else 0.0  # NaN and negative allow nothing
-    return -REBOOT_JUMP_S <= d_boot_s <= JUMP_S + RATE_TOLERANCE * rate * wall
+    return bool(-REBOOT_JUMP_S <= d_boot_s <= float(_allowed_s(d_wall_s, rate)))
 
 
 def _agrees_ahead(boot: np.ndarray, wall: np.ndarray, i: int, rate: float) -> bool:
@@ -178,8 +188,17 @@ def drop_outliers(boot: np.ndarray, wall: np.ndarray, rate: float) -> np.ndarray
     while start < min(n - 1, MAX_OUTLIER_RUN) and not _agrees_ahead(boot, wall, start, rate):
         start += 1
     keep[:start] = False
+    db = np.diff(boot)
+    # Samples whose step from the one before is not consistent: only there is anything to do.
+    odd = np.flatnonzero(~((db >= -REBOOT_JUMP_S) & (db <= _allowed_s(np.diff(wall), rate)))) + 1
     k, i = start, start + 1
     while i < n:
+        if k == i - 1:  # skip the run of consistent steps
+            at = int(np.searchsorted(odd, i))
+            if at == len(odd):
+                break
+            i = int(odd[at])
+            k = i - 1
         if _consistent(boot[i] - boot[k], wall[i] - wall[k], rate):
             k, i = i, i + 1
             continue
@@ -212,32 +231,42 @@ def build_timebase(timed: Sequence[Any], everything: Sequence[Any]) -> TimeBase:
     idx, boot, wall = idx[keep], boot[keep], wall[keep]
     rate = window_rate(boot, wall)
     r = rate or 1.0
-    t = np.empty_like(boot)
+    n = len(boot)
+    db = np.diff(boot)
+    dw = np.diff(wall)
+    dw = np.where(np.isfinite(dw), dw, 0.0)
+    ahead = db > _allowed_s(dw, r)
+    is_event = np.zeros(n - 1, dtype=bool)
+    t = np.empty(n)
     t[0] = boot[0]
-    offset, reboots, high = 0.0, 0, boot[0]
+    start, offset, reboots = 0, 0.0, 0
     jumps: list[ClockStep] = []
-    steps: list[tuple[int, ClockStep]] = []
-    for i in range(1, len(boot)):
-        db = float(boot[i] - boot[i - 1])
-        dw = float(wall[i] - wall[i - 1])
-        dw_ok = dw if np.isfinite(dw) else 0.0
-        back = boot[i] < high - REBOOT_JUMP_S
-        ahead = db > JUMP_S + RATE_TOLERANCE * r * max(dw_ok, 0.0)
-        if back or ahead:
-            if back:
-                reboots += 1
-            else:
-                jumps.append(ClockStep(int(idx[i - 1]), int(idx[i]), float(wall[i - 1]), dw_ok,
-                                       db, 0.0))
-            # Carry on across by the wall time it took, at the log's rate.
-            gap_s = min(max(dw_ok, 0.0), MAX_REBOOT_WALL_S)
-            offset = t[i - 1] + gap_s * r - boot[i]
-            high = boot[i]
-        elif abs(dw_ok - max(db, 0.0) / r) > WALL_STEP_S and (dw_ok < 0.0 or db < 0.5 * r * dw_ok):
-            steps.append((i, ClockStep(int(idx[i - 1]), int(idx[i]), float(wall[i - 1]), dw_ok,
-                                       db, dw_ok - max(db, 0.0) / r)))
-        high = max(high, boot[i])
-        t[i] = max(boot[i] + offset, t[i - 1])
+    while True:
+        # The next reboot (boot time back below this stretch's high) or jump after `start`.
+        high = np.maximum.accumulate(boot[start:])
+        back = boot[start + 1 :] < high[:-1] - REBOOT_JUMP_S
+        hits = np.flatnonzero(back | ahead[start:])
+        end = start + 1 + int(hits[0]) if hits.size else n
+        t[start:end] = np.maximum.accumulate(np.r_[t[start], boot[start + 1 : end] + offset])
+        if end == n:
+            break
+        i = end
+        is_event[i - 1] = True
+        if back[i - start - 1]:
+            reboots += 1
+        else:
+            jumps.append(ClockStep(int(idx[i - 1]), int(idx[i]), float(wall[i - 1]),
+                                   float(dw[i - 1]), float(db[i - 1]), 0.0))
+        # Carry on across by the wall time it took, at the log's rate.
+        gap_s = min(max(float(dw[i - 1]), 0.0), MAX_REBOOT_WALL_S)
+        t[i] = t[i - 1] + gap_s * r
+        offset, start = t[i] - boot[i], i
+    excess = dw - np.maximum(db, 0.0) / r
+    stepped = (~is_event & (np.abs(excess) > WALL_STEP_S)
+               & ((dw < 0.0) | (db < 0.5 * r * dw)))
+    steps = [(int(i) + 1, ClockStep(int(idx[i]), int(idx[i + 1]), float(wall[i]), float(dw[i]),
+                                    float(db[i]), float(excess[i])))
+             for i in np.flatnonzero(stepped)]
     return TimeBase(idx, t, True, reboots, rate, int((~keep).sum()), tuple(jumps),
                     _without_returns(steps), wall)
 
