@@ -46,6 +46,8 @@ from support.loop import (
 from support.mavclient import wait_for
 from support.processes import SitlProcess
 
+from papf_companion.guidance.safety import SILENCE_GRACE_S
+
 pytestmark = pytest.mark.sitl
 
 COMPANION = (1, 191)
@@ -57,6 +59,7 @@ MAX_WALL_S = 90.0  # generous for a loaded machine; a passing run takes ~10 s
 GUID_TIMEOUT_S = 3.0  # the scenarios' autopilot parameter
 LINK_TIMEOUT_S = 3.0  # connection.link_timeout_s of config/service.yaml
 MAX_ESTIMATE_AGE_S = 1.0  # guidance.max_estimate_age_s of config/service.yaml
+SILENT_LIMIT_S = MAX_ESTIMATE_AGE_S + SILENCE_GRACE_S  # the age limit while nothing arrives
 FAULT_START_S, FAULT_END_S = 40.0, 55.0  # vehicle time
 PAUSE_TOLERANT = {"guidance": {"max_estimate_age_s": 2.5}, "filter": {"max_dead_reckoning_s": 3.0}}
 """For runs under `engagement: wait` whose subject is not stale data. At 30x a 35 ms pause of
@@ -501,11 +504,11 @@ def test_link_outage_vehicle_loiters_and_guidance_resumes(tmp_path, kind: str) -
     # service's clock may lag the relay's by a report period: the window opens at 40.0 - 0.2)
     window = (FAULT_START_S - 0.2, FAULT_END_S)
     failsafes = in_window(event_times(result, "failsafe", state="start"), *window)
-    assert failsafes and failsafes[0] <= FAULT_START_S + MAX_ESTIMATE_AGE_S + 0.5, failsafes
+    assert failsafes and failsafes[0] <= FAULT_START_S + SILENT_LIMIT_S + 0.5, failsafes
     lost = in_window(event_times(result, "link", state="lost"), *window)
     assert lost and lost[0] <= FAULT_START_S + LINK_TIMEOUT_S + 1.0, lost
     assert in_window(event_times(result, "failsafe", state="clear"), FAULT_END_S, math.inf)
-    assert_no_targets_between(result, FAULT_START_S + MAX_ESTIMATE_AGE_S + 0.5, FAULT_END_S)
+    assert_no_targets_between(result, FAULT_START_S + SILENT_LIMIT_S + 0.5, FAULT_END_S)
     resumed = [t for t in event_times(result, "plan") if t > FAULT_END_S]
     reconnect_s = 0.0
     if kind == "hangup":
