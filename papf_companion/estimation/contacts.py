@@ -178,8 +178,12 @@ class ContactTracker:
         pos_var = pos_std * pos_std
         track = self._tracks.get(sample.mmsi)
         if track is None:
-            self._tracks[sample.mmsi] = self._new_track(
-                sample, report_t, x, y, velocity, pos_var, vel_var)
+            fresh = self._new_track(sample, report_t, x, y, velocity, pos_var, vel_var)
+            if self._expired(fresh, t_s):
+                # a re-send of an old report (ArduPilot repeats every 30 s): a contact that
+                # expired must not come back on its own stale data
+                return UpdateResult(False, "report older than the contact expiry", ignored=True)
+            self._tracks[sample.mmsi] = fresh
             return UpdateResult(True, "new contact")
         if report_t < track.last_report_t_s - p.duplicate_window_s:
             return UpdateResult(False, "older than the track's last report", ignored=True)

@@ -43,6 +43,7 @@ class EngagementPolicy:
         self._own_hold = False
         self._pending_mode_s: float | None = None
         self._pending_arm_s: float | None = None
+        self._ever_armed = False
 
     # --- what happened -------------------------------------------------------------------
     def note_request(self, mode: str, now_s: float) -> None:
@@ -61,6 +62,18 @@ class EngagementPolicy:
             self._operator_override = True
             self._own_hold = False
         return not ours
+
+    def on_armed_changed(self, armed: bool, now_s: float) -> bool:
+        """Returns True when a disarm was the operator's (we never disarm): that is final
+        until the operator arms and selects GUIDED again, and we never re-arm."""
+        if armed:
+            self._ever_armed = True
+            return False
+        if not self._ever_armed:
+            return False  # the starting state, not a decision
+        self._operator_override = True
+        self._own_hold = False
+        return True
 
     @property
     def operator_override(self) -> bool:
@@ -88,7 +101,7 @@ class EngagementPolicy:
         request_arm = False
         if mode != GUIDED and (self._pending_mode_s is None or now_s - self._pending_mode_s > 3):
             request_mode, self._pending_mode_s = GUIDED, now_s
-        if mode == GUIDED and not armed and self.arm and (
+        if mode == GUIDED and not armed and self.arm and not self._ever_armed and (
                 self._pending_arm_s is None or now_s - self._pending_arm_s > 3):
             request_arm, self._pending_arm_s = True, now_s
         if mode == GUIDED:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -56,10 +57,17 @@ MSG_VFR_HUD = 74
 MSG_GPS_RAW_INT = 24
 MSG_AIS_VESSEL = 301
 MSG_HOME_POSITION = 242
-# REQUEST_DATA_STREAM fallback groups: POSITION 6, EXTRA1 10, EXTRA2 11, EXT_STATUS 2, ADSB? none
-STREAM_FALLBACK = ((6, "position_rate_hz"), (10, "attitude_rate_hz"),
-                   (11, "vfr_hud_rate_hz"), (2, "gps_raw_rate_hz"))
+# REQUEST_DATA_STREAM fallback: the stream group (MAV_DATA_STREAM_*) carrying each message.
+# AIS_VESSEL has no standard group (ArduPilot sends it in its ADSB group): no fallback.
+STREAM_OF_MESSAGE = {
+    MSG_GLOBAL_POSITION_INT: (6, "position_rate_hz"),  # POSITION
+    MSG_ATTITUDE: (10, "attitude_rate_hz"),  # EXTRA1
+    MSG_VFR_HUD: (11, "vfr_hud_rate_hz"),  # EXTRA2
+    MSG_GPS_RAW_INT: (2, "gps_raw_rate_hz"),  # EXTENDED_STATUS
+}
 PARAMS_NEEDED = ("WP_SPEED", "GUID_TIMEOUT")
+CYCLE_GATE = 0.8
+"""A position report starts a cycle once this fraction of a period has passed."""
 
 
 @dataclass
@@ -100,6 +108,7 @@ class CompanionService:
         conn = cfg.connection
         self.codec = MavCodec(conn.source_system, conn.source_component)
         self.link = VehicleLink(system_id=conn.source_system,
+                                target_system=conn.source_system,
                                 component_id=conn.source_component,
                                 link_timeout_s=conn.link_timeout_s,
                                 command_timeout_s=conn.command_timeout_s,
@@ -131,13 +140,16 @@ class CompanionService:
         self._last_heartbeat_s = -math.inf
         self._last_estimate_log_s = -math.inf
         self._streams_requested = False
-        self._interval_failures = 0
-        self._fallback_streams_sent = False
+        self._interval_queue: list[tuple[int, float]] = []
+        self._interval_current: int | None = None
         self._done = asyncio.Event()
         self._guid_timeout_warned = False
         self._rejected_counts: dict[str, int] = {}
         self._has_steered = False
         self._stopping = False
+        self._faults = 0
+        self._wp_speed_warned = False
+        self._connect_errors = 0
         self._deferred: list[tuple[str, dict[str, Any]]] = []
         if self.frame is not None:
             self._make_estimators(self.frame)
@@ -201,10 +213,11 @@ class CompanionService:
 
     def _send(self, msg: Any) -> None:
         data = self.codec.encode(msg)
+        if self.transport is None:
+            return  # not connected: nothing is sent, so nothing is logged as sent
+        self.transport.send(data)
         if self.tlog is not None:
             self.tlog.write(data, time.time())
-        if self.transport is not None:
-            self.transport.send(data)
 
     def _send_all(self, msgs: list[Any]) -> None:
         for msg in msgs:
@@ -240,10 +253,12 @@ class CompanionService:
 
     async def _io_loop(self, stop: asyncio.Event) -> None:
         while not stop.is_set():
-            transport = await connect_with_retry(self.endpoint, stop)
+            transport = await connect_with_retry(self.endpoint, stop,
+                                                 on_error=self._connect_error)
             if transport is None:
                 return
             self.transport = transport
+            self._connect_errors = 0
             self._event("transport", state="open", peer=transport.peer)
             try:
                 while True:
@@ -255,6 +270,15 @@ class CompanionService:
                 self.transport = None
                 await transport.close()
             self._link_down("transport closed")
+
+    def _connect_error(self, exc: BaseException) -> None:
+        """Say why the link does not open (first time, then now and then), and keep trying."""
+        self._connect_errors += 1
+        n = self._connect_errors
+        if n == 1 or n % 50 == 0:
+            self._event("transport", state="error", error=str(exc), attempts=n)
+            print(f"papf-companion: cannot open {self.endpoint}: {exc} (attempt {n}; "
+                  f"retrying)", file=sys.stderr, flush=True)
 
     async def _timer_loop(self, stop: asyncio.Event) -> None:
         while not stop.is_set():
@@ -268,7 +292,22 @@ class CompanionService:
         for msg in self.codec.feed(data):
             if self.tlog is not None:
                 self.tlog.write(msg.get_msgbuf(), stamp)
-            self.on_message(msg)
+            try:
+                self.on_message(msg)
+            except Exception as exc:  # a message we cannot handle must not end the service
+                self._fault(f"handling {msg.get_type()}", exc)
+
+    def _fault(self, where: str, exc: BaseException) -> None:
+        """An unexpected error: log it, stop steering and hold (the safe state), go on."""
+        self._faults += 1
+        if self._faults <= 20 or self._faults % 1000 == 0:
+            self._event("error", where=where, error=f"{type(exc).__name__}: {exc}",
+                        count=self._faults)
+            print(f"papf-companion: internal error while {where}: {type(exc).__name__}: "
+                  f"{exc}", file=sys.stderr, flush=True)
+        if self.status.engaged or self._has_steered:
+            self.status.engaged = False
+            self._safety(self.now_s(), f"internal error while {where}", True)
 
     def on_message(self, msg: Any) -> None:
         kind = msg.get_type()
@@ -278,12 +317,9 @@ class CompanionService:
         from_vehicle = (self.link.target_system in (None, src_sys)
                         and self.link.target_component in (None, src_comp))
         if boot_ms is not None and from_vehicle and self.link.target_system is not None:
-            synced = self.clock.synced
-            self.clock.observe(int(boot_ms), self.wall())  # VehicleLink reports reboots
-            if not synced and self.link.last_heartbeat_s is not None:
-                # The first heartbeat was timed before the vehicle's clock was known (it
-                # carries no timestamp): re-time it, or the jump would read as a lost link.
-                self.link.last_heartbeat_s = self.clock.now_s(self.wall())
+            step = self.clock.observe(int(boot_ms), self.wall())  # VehicleLink reports reboots
+            if step:
+                self._rebase(step)
         now = self.now_s()
         for event in self.link.on_message(msg, now):
             self._on_link_event(event, now)
@@ -293,22 +329,47 @@ class CompanionService:
             self._send_all(self.mission.on_message(msg, now))
             self._check_mission(now)
         if kind == "GLOBAL_POSITION_INT":
-            self._position(decode_global_position(msg), now, "GLOBAL_POSITION_INT")
-            if now - self._last_cycle_s >= 0.5 * self._period_s:
-                self.cycle(now)
+            self._position(decode_global_position(msg), self._sample_time(msg),
+                           "GLOBAL_POSITION_INT")
+            # One cycle per period even if the stream runs faster (a ground station on the
+            # same link may raise it): the planner's dt_s is the period.
+            if now - self._last_cycle_s >= CYCLE_GATE * self._period_s:
+                self._guarded_cycle(now)
         elif kind == "GPS_RAW_INT":
+            t = self._sample_time(msg)
             quality = decode_gps_quality(msg)
             if self.filter is not None and not isinstance(quality, Rejected):
-                self.filter.update_quality(quality, now)
-            self._position(decode_gps_raw(msg), now, "GPS_RAW_INT")
+                self.filter.update_quality(quality, t)
+            self._position(decode_gps_raw(msg), t, "GPS_RAW_INT")
         elif kind == "ATTITUDE":
-            self._heading(decode_attitude(msg), now, "ATTITUDE")
+            self._heading(decode_attitude(msg), self._sample_time(msg), "ATTITUDE")
         elif kind == "VFR_HUD":
-            self._heading(decode_vfr_hud(msg), now, "VFR_HUD")
+            self._heading(decode_vfr_hud(msg), self._sample_time(msg), "VFR_HUD")
         elif kind == "AIS_VESSEL":
-            self._ais(msg, now)
+            self._ais(msg, self._sample_time(msg))
         elif kind == "HOME_POSITION":
             self._origin_from(msg.latitude / 1e7, msg.longitude / 1e7, "HOME_POSITION")
+
+    def _rebase(self, step_s: float) -> None:
+        """The vehicle clock stepped (first sync, a pause, a reboot): move our timers along.
+
+        They hold vehicle times; left alone, a step back would put them in the future and
+        silence the heartbeat, the guidance and the link check for as long as the step.
+        """
+        self._last_cycle_s += step_s
+        self._last_heartbeat_s += step_s
+        self._last_estimate_log_s += step_s
+        if self.link.last_heartbeat_s is not None:
+            self.link.last_heartbeat_s += step_s
+
+    def _sample_time(self, msg: Any) -> float:
+        """When a sample was measured, on the vehicle's clock: its own time_boot_ms, else the
+        newest vehicle time seen (never the extrapolated clock: a backlog must age)."""
+        boot_ms = getattr(msg, "time_boot_ms", None)
+        if boot_ms is not None:
+            return int(boot_ms) / 1000.0
+        newest = self.clock.last_observed_s
+        return newest if newest is not None else self.now_s()
 
     def _position(self, sample: Any, now: float, source: str) -> None:
         if isinstance(sample, Rejected):
@@ -397,18 +458,21 @@ class CompanionService:
                 self._has_steered = False
         elif isinstance(event, ev.ArmedChanged):
             self.status.armed = event.armed
-            self._event("armed", armed=event.armed)
+            operator = self.engagement.on_armed_changed(event.armed, now)
+            self._event("armed", armed=event.armed, by="operator" if operator else "vehicle")
+            if operator:
+                self._has_steered = False
         elif isinstance(event, ev.CommandResult):
             self._event("command_result", command=event.command, result=event.result,
                         accepted=event.accepted, timed_out=event.timed_out)
-            if event.command == 511 and not event.accepted:
-                self._interval_failures += 1
-                if not self._fallback_streams_sent:
-                    self._request_stream_fallback()
+            if event.command == 511:
+                self._interval_result(event.accepted, now)
         elif isinstance(event, ev.ParamReceived):
             self._event("param", name=event.name, value=event.value)
             if event.name == "GUID_TIMEOUT":
                 self._check_guid_timeout(event.value)
+            if event.name == "WP_SPEED":
+                self._wp_speed_warned = False
         elif isinstance(event, ev.ParamRequestFailed):
             self._event("warning", text=f"parameter {event.name} not received after "
                                         f"{event.attempts} requests")
@@ -416,6 +480,13 @@ class CompanionService:
             self._event("statustext", severity=event.severity, text=event.text)
         elif isinstance(event, ev.VehicleRebooted):
             self._event("vehicle_rebooted")
+            # Everything timed on the old boot clock is void: filters and tracks start over.
+            if self.frame is not None:
+                self._make_estimators(self.frame)
+            self.memory = PlannerMemory()
+            self.encounters = None
+            self._ref_heading_enu_rad = None
+            self._has_steered = False
             self._streams_requested = False
             self._on_link_up(now)
 
@@ -427,27 +498,49 @@ class CompanionService:
                   (MSG_VFR_HUD, t.vfr_hud_rate_hz), (MSG_GPS_RAW_INT, t.gps_raw_rate_hz)]
         if t.ais:
             wanted.append((MSG_AIS_VESSEL, t.ais_rate_hz))
-        for msg_id, rate in wanted:
-            self._send_all(self.link.send_command(
-                mm.set_message_interval(ts, tc, msg_id, rate), now))
+        # One request at a time: an ack names only the command, so the next waits for it.
+        self._interval_queue = list(wanted)
+        self._interval_current = None
+        self._next_interval(now)
         self._send(mm.command_long(ts, tc, 512, MSG_HOME_POSITION))
         self._send_all(self.link.request_params(list(PARAMS_NEEDED), now))
         self._streams_requested = True
-        self._fallback_streams_sent = False
         if self.cfg.goals.source == "mission":
             self.mission = MissionDownload(ts, tc, system_id=self.cfg.connection.source_system,
                                            component_id=self.cfg.connection.source_component)
             self._send_all(self.mission.start(now))
             self._event("mission", state="downloading")
 
-    def _request_stream_fallback(self) -> None:
+    def _next_interval(self, now: float) -> None:
+        ts, tc = self.link.target_system, self.link.target_component
+        if ts is None or tc is None or not self._interval_queue:
+            self._interval_current = None
+            return
+        msg_id, rate = self._interval_queue.pop(0)
+        self._interval_current = msg_id
+        self._send_all(self.link.send_command(mm.set_message_interval(ts, tc, msg_id, rate), now))
+
+    def _interval_result(self, accepted: bool, now: float) -> None:
+        """SET_MESSAGE_INTERVAL answered (or timed out): fall back for that message only."""
+        msg_id = self._interval_current
+        if msg_id is not None and not accepted:
+            self._request_stream_fallback(msg_id)
+        self._next_interval(now)
+
+    def _request_stream_fallback(self, msg_id: int) -> None:
+        """REQUEST_DATA_STREAM for the group that carries `msg_id` (older firmware)."""
         ts, tc = self.link.target_system, self.link.target_component
         if ts is None or tc is None:
             return
-        self._fallback_streams_sent = True
-        for stream_id, key in STREAM_FALLBACK:
-            self._send(mm.request_data_stream(ts, tc, stream_id, getattr(self.cfg.telemetry, key)))
-        self._event("telemetry", fallback="REQUEST_DATA_STREAM")
+        group = STREAM_OF_MESSAGE.get(msg_id)
+        if group is None:
+            self._event("warning", text=f"message {msg_id} could not be requested: the "
+                                        "autopilot refused SET_MESSAGE_INTERVAL for it")
+            return
+        stream_id, key = group
+        self._send(mm.request_data_stream(ts, tc, stream_id, getattr(self.cfg.telemetry, key)))
+        self._event("telemetry", fallback="REQUEST_DATA_STREAM", message_id=msg_id,
+                    stream_id=stream_id)
 
     def _check_guid_timeout(self, guid_timeout_s: float) -> None:
         if self._period_s > guid_timeout_s / 3 and not self._guid_timeout_warned:
@@ -500,7 +593,13 @@ class CompanionService:
             self._send_all(self.mission.tick(now))
             self._check_mission(now)
         if now - self._last_cycle_s >= 1.5 * self._period_s:
+            self._guarded_cycle(now)
+
+    def _guarded_cycle(self, now: float) -> None:
+        try:
             self.cycle(now)
+        except Exception as exc:
+            self._fault("running a guidance cycle", exc)
 
     # --- one guidance cycle ---------------------------------------------------------------
     def cycle(self, now: float) -> None:
@@ -545,7 +644,7 @@ class CompanionService:
         # found in GUIDED when we start, before we ever commanded it, is left alone.
         ours = in_guided and self._has_steered
         goal = self.goals.current if self.goals is not None else None
-        wp_speed_known = self.link.params.get("WP_SPEED") is not None
+        wp_speed_known = self._wp_speed() is not None
         ready = not cause and goal is not None and wp_speed_known
         decision = self.engagement.decide(st.mode, st.armed, now, ready,
                                           failsafe=bool(self.safety.cause))
@@ -639,10 +738,24 @@ class CompanionService:
         )))
         return out
 
+    def _wp_speed(self) -> float | None:
+        """WP_SPEED when it is usable (finite, > 0); else None, reported once."""
+        value = self.link.params.get("WP_SPEED")
+        if value is None:
+            return None
+        if math.isfinite(value) and value > 0:
+            return float(value)
+        if not self._wp_speed_warned:
+            self._wp_speed_warned = True
+            self._event("warning", text=f"WP_SPEED is {value!r}: thrust cannot be scaled; "
+                                        "set WP_SPEED > 0 on the autopilot (not steering)")
+        return None
+
     def _command(self, heading_enu_rad: float, speed_mps: float) -> None:
         ts, tc = self.link.target_system, self.link.target_component
         assert ts is not None and tc is not None
-        wp_speed = float(self.link.params["WP_SPEED"])
+        wp_speed = self._wp_speed()
+        assert wp_speed is not None
         speed = min(speed_mps, wp_speed)
         boot_ms = int(self.now_s() * 1000) & 0xFFFFFFFF
         if self.cfg.guidance.command == "attitude":
@@ -725,6 +838,8 @@ class CompanionService:
             deadline = self.wall() + max(0.2, self.clock.wall_interval_s(2.0))
             while self.wall() < deadline and self.link.mode_name != HOLD:
                 await asyncio.sleep(0.02)
+                _, msgs = self.link.tick(self.now_s())  # re-sends an unacknowledged HOLD
+                self._send_all(msgs)
         self._event("stop", goals_reached=self.status.goals_reached,
                     failsafes=len(self.status.failsafe_events))
 

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 REBOOT_JUMP_S = 5.0
 """time_boot_ms going back by more than this means the vehicle rebooted."""
+STEP_BACK_S = 0.5
+"""Running this far ahead of the vehicle's newest timestamp, the clock steps back to it."""
 
 
 class VehicleClock:
@@ -38,26 +40,30 @@ class VehicleClock:
         """True once a message with the vehicle's boot time has been seen."""
         return self._anchor_vehicle_s is not None
 
-    def observe(self, time_boot_ms: int, wall_s: float) -> bool:
-        """Take a vehicle timestamp; returns True when it reveals a reboot (clock reset)."""
+    def observe(self, time_boot_ms: int, wall_s: float) -> float:
+        """Take a vehicle timestamp; returns the step the clock took (0.0 normally).
+
+        The clock anchors on the newest timestamp. It steps (and says by how much, so the
+        caller can move its timers with it) when it first learns the vehicle's time, when the
+        vehicle reboots (`reboots` counts them), and when it finds itself more than
+        STEP_BACK_S ahead of the vehicle: the vehicle (or a simulator) paused while the
+        clock ran on. Small differences, a message's own latency, are absorbed: `now_s`
+        holds still for them instead of running backwards.
+        """
         vehicle_s = time_boot_ms / 1000.0
-        if self._newest_s is None or vehicle_s > self._newest_s or vehicle_s < (
-                self._newest_s - REBOOT_JUMP_S):
-            self._newest_s = vehicle_s
-        if self._anchor_vehicle_s is None:
-            self._anchor_vehicle_s, self._anchor_wall_s = vehicle_s, wall_s
-            self._last_now_s = max(self._last_now_s, vehicle_s)
-            return False
-        if vehicle_s < self._last_now_s - REBOOT_JUMP_S:
+        before = self.now_s(wall_s)
+        first = self._anchor_vehicle_s is None
+        newest = self._newest_s
+        if newest is not None and vehicle_s < newest - REBOOT_JUMP_S:
             self.reboots += 1
-            self._anchor_vehicle_s, self._anchor_wall_s = vehicle_s, wall_s
+        elif newest is not None and vehicle_s < newest:
+            return 0.0  # an older message arriving late says nothing new
+        self._newest_s = vehicle_s
+        self._anchor_vehicle_s, self._anchor_wall_s = vehicle_s, wall_s
+        if first or vehicle_s < before - STEP_BACK_S:
             self._last_now_s = vehicle_s
-            return True
-        # Messages arrive a little late; anchoring on the newest keeps the error at one
-        # link latency, and `now_s` never runs backwards.
-        if vehicle_s >= self._extrapolate(wall_s) - 0.5:
-            self._anchor_vehicle_s, self._anchor_wall_s = vehicle_s, wall_s
-        return False
+            return vehicle_s - before
+        return 0.0
 
     def _extrapolate(self, wall_s: float) -> float:
         if self._anchor_vehicle_s is None:

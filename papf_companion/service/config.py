@@ -199,7 +199,7 @@ def _telemetry(sec: Section | None) -> TelemetryConfig:
     return out
 
 
-def _guidance(sec: Section | None, link_timeout_s: float) -> GuidanceConfig:
+def _guidance(sec: Section | None) -> GuidanceConfig:
     if sec is None:
         return GuidanceConfig()
     d = GuidanceConfig()
@@ -402,7 +402,7 @@ def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceC
         except ValueError as exc:
             raise ConfigError("--connect", "", str(exc)) from None
         connection = dataclasses.replace(connection, url=url)
-    guidance = _guidance(top.section("guidance", required=False), connection.link_timeout_s)
+    guidance = _guidance(top.section("guidance", required=False))
     origin = _origin(top.section("origin", required=False))
     chart, origin = _chart(top.section("chart", required=False), origin, base, file, lines)
     goals = _goals(top.section("goals", required=False), file, lines)

@@ -243,3 +243,24 @@ def test_params_validate() -> None:
         ContactParams(expire_under_way_s=0.0)
     with pytest.raises(ValueError, match="reset_after_rejections"):
         ContactParams(reset_after_rejections=True)
+
+
+def test_an_expired_contact_does_not_return_on_a_resent_old_report() -> None:
+    from papf_companion.estimation.contacts import ContactParams, ContactTracker
+    from papf_companion.estimation.samples import AisSample
+    from papf_companion.geodesy import LocalFrame
+
+    tracker = ContactTracker(ContactParams(), LocalFrame(50.78, -1.2))
+
+    def report(tslc_s: float) -> AisSample:
+        return AisSample(mmsi=235000009, lat_deg=50.781, lon_deg=-1.2, cog_enu_rad=0.0,
+                         speed_mps=2.0, heading_enu_rad=None, turn_rate_radps=None,
+                         length_m=10.0, beam_m=3.0, name="OLD", callsign="", nav_status=0,
+                         tslc_s=tslc_s)
+
+    assert tracker.update(report(0.0), 10.0).accepted
+    assert [m for m in tracker.expire(100.0)] == [235000009]
+    # the autopilot re-sends the same report, now 90 s old, with an expiry of 60 s under way
+    result = tracker.update(report(90.0), 100.0)
+    assert not result.accepted and result.ignored
+    assert tracker.tracks(100.0) == []

@@ -59,3 +59,20 @@ def test_takeover_retakes_after_its_own_failsafe_hold() -> None:
 def test_failsafe_forbids_steering_in_guided() -> None:
     p = EngagementPolicy("wait")
     assert not p.decide("GUIDED", True, 0.0, ready=True, failsafe=True).steer
+
+
+def test_a_disarm_we_did_not_ask_for_is_final_and_we_never_rearm() -> None:
+    p = EngagementPolicy("takeover", arm=True)
+    assert p.on_armed_changed(False, 0.0) is False  # the starting state
+    p.note_request("GUIDED", 0.0)
+    p.on_mode_changed("HOLD", "GUIDED", 0.1)
+    assert p.decide("GUIDED", False, 0.2, ready=True, failsafe=False).request_arm
+    assert p.on_armed_changed(True, 0.5) is False
+    assert p.decide("GUIDED", True, 1.0, ready=True, failsafe=False).steer
+    # our failsafe HOLD, then the operator disarms
+    p.note_request("HOLD", 5.0)
+    p.on_mode_changed("GUIDED", "HOLD", 5.1)
+    assert p.on_armed_changed(False, 6.0) is True
+    for t in (7.0, 20.0, 60.0):
+        d = p.decide("HOLD", False, t, ready=True, failsafe=False)
+        assert d.request_mode is None and not d.request_arm and not d.steer
