@@ -23,7 +23,7 @@ METRIC_KEYS = {
     "total_heading_change_deg",
     "heading_reversals",
     "min_clearance_m",
-}  # the list; every run also carries these:
+}  # the documented metrics (docs/reproduction.md); every run also carries these:
 EXTRA_KEYS = {"reason", "mean_speed_mps", "max_turn_deg_per_step_after_10s"}
 
 
