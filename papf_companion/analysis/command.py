@@ -11,6 +11,7 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -19,24 +20,23 @@ from papf_companion.analysis.errors import LogError
 from papf_companion.config.errors import ConfigError
 
 
-def _positive_m(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of metres") from None
-    if not math.isfinite(value) or value <= 0.0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite distance > 0 m")
-    return value
+def _positive(what: str, noun: str, unit: str) -> Callable[[str], float]:
+    """An argparse type: a finite number > 0 of `what` (a `noun` in `unit`)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number of {what}") from None
+        if not math.isfinite(value) or value <= 0.0:
+            raise argparse.ArgumentTypeError(f"{text!r} must be a finite {noun} > 0 {unit}")
+        return value
+
+    return parse
 
 
-def _positive_s(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
-    if not math.isfinite(value) or value <= 0.0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite duration > 0 s")
-    return value
+_positive_m = _positive("metres", "distance", "m")
+_positive_s = _positive("seconds", "duration", "s")
 
 
 def register(subparsers: Any) -> None:

@@ -26,7 +26,7 @@ Defaults, and why:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 from papf_companion.estimation.cpa import cpa_tcpa
 from papf_companion.estimation.cv import (
@@ -39,7 +39,7 @@ from papf_companion.estimation.cv import (
     position_std_m,
 )
 from papf_companion.estimation.jumps import JumpStreak
-from papf_companion.estimation.samples import AisSample, UpdateResult
+from papf_companion.estimation.samples import AisSample, UpdateResult, check_positive_params
 from papf_companion.geodesy import LocalFrame
 
 CHI2_2DOF_999 = 13.8155
@@ -79,16 +79,7 @@ class ContactParams:
     (tslc is whole seconds, so the dates of a re-send wobble by up to a second)."""
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name == "reset_after_rejections":
-                if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                    raise ValueError(f"{f.name} must be a whole number >= 1, got {value!r}")
-                continue
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ValueError(f"{f.name} must be a number, got {value!r}")
-            if not math.isfinite(value) or value <= 0.0:
-                raise ValueError(f"{f.name} must be a finite number > 0, got {value!r}")
+        check_positive_params(self, whole_numbers=("reset_after_rejections",))
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ Robustness, in the order a sample meets it:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 from papf_companion.estimation.cv import (
     IVX,
@@ -39,6 +39,7 @@ from papf_companion.estimation.samples import (
     HeadingSample,
     PositionSample,
     UpdateResult,
+    check_positive_params,
 )
 from papf_companion.geodesy import LocalFrame
 
@@ -82,16 +83,7 @@ class OwnShipFilterParams:
     init_yaw_rate_std_radps: float = 0.5
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name == "reset_after_rejections":
-                if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                    raise ValueError(f"{f.name} must be a whole number >= 1, got {value!r}")
-                continue
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ValueError(f"{f.name} must be a number, got {value!r}")
-            if not math.isfinite(value) or value <= 0.0:
-                raise ValueError(f"{f.name} must be a finite number > 0, got {value!r}")
+        check_positive_params(self, whole_numbers=("reset_after_rejections",))
 
 
 @dataclass(frozen=True)

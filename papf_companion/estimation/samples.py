@@ -8,7 +8,9 @@ can count and log bad input instead of catching exceptions.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, fields
+from typing import Any
 
 
 @dataclass(frozen=True)
@@ -89,3 +91,18 @@ class UpdateResult:
     reason: str
     reset: bool = False
     ignored: bool = False
+
+
+def check_positive_params(params: Any, whole_numbers: tuple[str, ...] = ()) -> None:
+    """Validate a frozen parameter dataclass: every field a finite number > 0, the fields
+    named in `whole_numbers` whole numbers >= 1. Errors name the field."""
+    for f in fields(params):
+        value = getattr(params, f.name)
+        if f.name in whole_numbers:
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{f.name} must be a whole number >= 1, got {value!r}")
+            continue
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ValueError(f"{f.name} must be a number, got {value!r}")
+        if not math.isfinite(value) or value <= 0.0:
+            raise ValueError(f"{f.name} must be a finite number > 0, got {value!r}")

@@ -139,7 +139,6 @@ class CompanionService:
         self._last_cycle_s = -math.inf
         self._last_heartbeat_s = -math.inf
         self._last_estimate_log_s = -math.inf
-        self._streams_requested = False
         self._interval_queue: list[tuple[int, float]] = []
         self._interval_current: int | None = None
         self._done = asyncio.Event()
@@ -487,7 +486,6 @@ class CompanionService:
             self.encounters = None
             self._ref_heading_enu_rad = None
             self._has_steered = False
-            self._streams_requested = False
             self._on_link_up(now)
 
     def _on_link_up(self, now: float) -> None:
@@ -504,7 +502,6 @@ class CompanionService:
         self._next_interval(now)
         self._send(mm.command_long(ts, tc, 512, MSG_HOME_POSITION))
         self._send_all(self.link.request_params(list(PARAMS_NEEDED), now))
-        self._streams_requested = True
         if self.cfg.goals.source == "mission":
             self.mission = MissionDownload(ts, tc, system_id=self.cfg.connection.source_system,
                                            component_id=self.cfg.connection.source_component)
@@ -847,7 +844,3 @@ class CompanionService:
         self.events.close()
         if self.tlog is not None:
             self.tlog.close()
-
-
-def replace_url(cfg: ServiceConfig, url: str) -> ServiceConfig:
-    return replace(cfg, connection=replace(cfg.connection, url=url))

@@ -165,13 +165,21 @@ def _connection(sec: Section | None) -> ConnectionConfig:
     return out
 
 
-def _check_url(sec: Section, key: str, url: str) -> None:
+def _url_problem(url: str) -> str | None:
+    """Why `url` is not a connection URL, or None."""
     from papf_companion.mavlink.urls import parse_url
 
     try:
         parse_url(url)
     except ValueError as exc:
-        sec.fail(key, str(exc))
+        return str(exc)
+    return None
+
+
+def _check_url(sec: Section, key: str, url: str) -> None:
+    problem = _url_problem(url)
+    if problem is not None:
+        sec.fail(key, problem)
 
 
 def _clock(sec: Section | None) -> ClockConfig:
@@ -395,12 +403,9 @@ def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceC
     top = Section(data, "", file, lines)
     connection = _connection(top.section("connection", required=False))
     if url is not None:
-        try:
-            from papf_companion.mavlink.urls import parse_url
-
-            parse_url(url)
-        except ValueError as exc:
-            raise ConfigError("--connect", "", str(exc)) from None
+        problem = _url_problem(url)
+        if problem is not None:
+            raise ConfigError("--connect", "", problem)
         connection = dataclasses.replace(connection, url=url)
     guidance = _guidance(top.section("guidance", required=False))
     origin = _origin(top.section("origin", required=False))
