@@ -35,11 +35,6 @@ class VehicleClock:
         """The newest vehicle timestamp seen (None before the first)."""
         return self._newest_s
 
-    @property
-    def synced(self) -> bool:
-        """True once a message with the vehicle's boot time has been seen."""
-        return self._anchor_vehicle_s is not None
-
     def observe(self, time_boot_ms: int, wall_s: float) -> float:
         """Take a vehicle timestamp; returns the step the clock took (0.0 normally).
 
