@@ -1,6 +1,6 @@
 """Messages per second of `papf-companion analyze` against pymavlink's `mavlogdump.py`.
 
-Both tools parse every record of the same tlogs (the real logs in ../shared/data/tlogs, or the
+Both tools parse every record of the same tlogs (the test logs in tests/data/tlogs, or the
 files given), each run as a user runs it: a fresh process from this venv, timed on the wall
 clock from start to exit, output thrown away.
 
@@ -41,7 +41,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from papf_companion.analysis.tlog import read_tlog
 
 TARGET_RATIO = 2.0
-SHARED_TLOGS = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "tlogs"
+TEST_TLOGS = Path(__file__).resolve().parents[1] / "tests" / "data" / "tlogs"
 SEED = 20240612
 TOOLS = ("mavlogdump", "analyze", "analyze_no_figures")
 ANALYZE_TOOLS = ("analyze", "analyze_no_figures")
@@ -164,13 +164,13 @@ def print_table(r: dict[str, object]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("logs", nargs="*", type=Path, help="tlogs (default: the shared logs)")
+    parser.add_argument("logs", nargs="*", type=Path, help="tlogs (default: the test logs)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--quick", action="store_true", help="fewer repeats (a rough figure)")
     args = parser.parse_args(argv)
-    logs = args.logs or sorted(SHARED_TLOGS.glob("*.tlog"))
+    logs = args.logs or sorted(TEST_TLOGS.glob("*.tlog"))
     if not logs:
-        parser.error(f"no tlogs given and none in {SHARED_TLOGS}")
+        parser.error(f"no tlogs given and none in {TEST_TLOGS}")
     result = run(logs, 2 if args.quick else 5)
     if args.json:
         print(json.dumps({k: v for k, v in result.items() if not k.startswith("_")}))

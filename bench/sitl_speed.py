@@ -1,9 +1,12 @@
 """How fast sitl-boat runs: simulated seconds per wall second, in lockstep, with a client.
 
 Each case starts ``sitl-boat --lockstep --duration-s T`` as a subprocess and attaches one
-client over TCP (which starts the simulated clock) that decodes every frame with pymavlink's
-MAVLink 2 parser at the default telemetry rates; the run is timed from connection to the
-simulator's exit. Cases: open water; five traffic vessels; five vessels with the ADSB stream
+client over TCP that decodes every frame with pymavlink's MAVLink 2 parser at the default
+telemetry rates. The client does not join the lockstep handshake, so frames run back to back:
+this is the simulator's own speed (bench/loop_speed.py measures it with the service in the
+loop). A client that never joins starts the clock after the lockstep budget, here 0.1 s; the
+run is timed from the first byte received to the simulator's exit.
+Cases: open water; five traffic vessels; five vessels with the ADSB stream
 (AIS_VESSEL) at 5 Hz.
 
     python bench/sitl_speed.py [--duration-s 600] [--json]
@@ -46,13 +49,14 @@ def run_case(vessels: int, adsb_hz: int, duration_s: float) -> dict[str, float]:
         scenario.write_text(_scenario(vessels, adsb_hz))
         proc = subprocess.Popen(
             [str(BIN / "sitl-boat"), "--listen", "tcp:127.0.0.1:0", "--lockstep",
-             "--duration-s", str(duration_s), "--scenario", str(scenario)],
+             "--lockstep-timeout-s", "0.1", "--duration-s", str(duration_s),
+             "--scenario", str(scenario)],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         try:
             assert proc.stdout is not None
             line = proc.stdout.readline()
             port = int(line.split("tcp:127.0.0.1:")[1].split()[0])
-            start = time.perf_counter()
+            start: float | None = None
             # a pymavlink MAVLink 2 parser on a plain TCP socket: decodes every frame, and
             # the simulator's exit shows up as end-of-file
             sock = socket.create_connection(("127.0.0.1", port))
@@ -62,9 +66,12 @@ def run_case(vessels: int, adsb_hz: int, duration_s: float) -> dict[str, float]:
             messages = 0
             ais = 0
             while data := sock.recv(65536):
+                if start is None:
+                    start = time.perf_counter()
                 for msg in parser.parse_buffer(data) or ():
                     messages += 1
                     ais += msg.get_type() == "AIS_VESSEL"
+            assert start is not None, "the simulator sent nothing"
             wall = time.perf_counter() - start
             sock.close()
         finally:

@@ -16,6 +16,14 @@ connection:
 clock:
   time_scale: 1.0                # vehicle seconds per wall second: 1 on a real boat; the
                                  # simulator's --speedup when it runs faster (--time-scale)
+  lockstep: false                # true only against sitl-boat --lockstep (the demo sets it)
+  silence_grace_s: 5.0           # lockstep: wall s of silence before the clock runs on alone
+
+keepup:                          # when the service counts itself behind (vehicle time)
+  max_telemetry_age_s: 0.5       # a steering cycle on an older position: `behind` event
+  max_target_interval_s: 1.0     # targets further apart while steering: `behind` event
+                                 # (default: 1 s or 2 guidance periods, whichever is longer)
+  failsafe_gap_fraction: 0.5     # a gap of this x GUID_TIMEOUT: failsafe, HOLD
 
 telemetry:                       # rates requested with SET_MESSAGE_INTERVAL (vehicle time)
   position_rate_hz: 5.0          # GLOBAL_POSITION_INT: each report runs a guidance cycle

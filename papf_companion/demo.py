@@ -1,7 +1,9 @@
 """`papf-companion demo`: the simulator and the service end to end, judged by ground truth.
 
 Starts `sitl-boat` as a subprocess on a scenario (islands, a concave reef, AIS traffic), runs
-the service against it over a real loopback TCP socket in accelerated simulated time, and
+the service against it over a real loopback TCP socket in lockstep (simulated time advances
+only as the service answers, so the outcome is the same on an idle or a loaded machine; see
+docs/sitl_boat.md) or, with --speedup N, paced against the wall clock, and
 writes `summary.json`, `track.png`, both tlogs, the event log, the truth log and the service
 config it generated (so the run can be repeated with `papf-companion run`). The verdict comes
 from the simulator's truth, never from what the service believes.
@@ -37,17 +39,23 @@ def register(sub: Any) -> None:
     p.add_argument("--config", type=Path, default=DEFAULT_CONFIG,
                    help="service config to start from (default: config/service.yaml)")
     p.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
-    p.add_argument("--speedup", type=float, default=20.0,
-                   help="simulated seconds per wall second (default 20)")
+    p.add_argument("--speedup", type=float, default=None,
+                   help="pace the simulator at N simulated seconds per wall second instead of "
+                        "lockstep (to watch the run in a ground station)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="the simulator's random seed (default: the scenario's)")
     p.add_argument("--max-sim-s", type=float, default=1500.0,
                    help="give up after this much simulated time (default 1500 s)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(func=demo_command)
 
 
-def service_config_for(scenario: Path, base_config: Path, url: str, speedup: float,
+def service_config_for(scenario: Path, base_config: Path, url: str, speedup: float | None,
                        out: Path) -> dict[str, Any]:
-    """The service config of a demo run: the base file with chart, goals and link set."""
+    """The service config of a demo run: the base file with chart, goals and link set.
+
+    ``speedup`` None: the simulator runs in lockstep and the service joins it.
+    """
     base = yaml.safe_load(base_config.read_text(encoding="utf-8")) or {}
     scen = yaml.safe_load(scenario.read_text(encoding="utf-8")) or {}
     task = scen.get("task") or {}
@@ -56,7 +64,12 @@ def service_config_for(scenario: Path, base_config: Path, url: str, speedup: flo
                           "add `task: {goals: [{x_m: .., y_m: .., acceptance_radius_m: ..}]}`")
     cfg = dict(base)
     cfg["connection"] = {**(base.get("connection") or {}), "url": url}
-    cfg["clock"] = {**(base.get("clock") or {}), "time_scale": speedup}
+    clock = dict(base.get("clock") or {})
+    if speedup is None:
+        clock.update({"time_scale": 1.0, "lockstep": True})
+    else:
+        clock.update({"time_scale": speedup, "lockstep": False})
+    cfg["clock"] = clock
     chart = {k: v for k, v in (base.get("chart") or {}).items() if k == "margin_m"}
     chart["file"] = str(scenario.resolve())
     cfg["chart"] = chart
@@ -71,11 +84,19 @@ def service_config_for(scenario: Path, base_config: Path, url: str, speedup: flo
     return cfg
 
 
-def start_simulator(scenario: Path, speedup: float, out: Path) -> tuple[subprocess.Popen, int]:
+def pacing_args(speedup: float | None) -> list[str]:
+    """sitl-boat's pacing flags: lockstep unless a speed-up is asked for."""
+    return ["--lockstep"] if speedup is None else ["--speedup", f"{speedup:g}"]
+
+
+def start_simulator(scenario: Path, speedup: float | None, out: Path,
+                    seed: int | None = None) -> tuple[subprocess.Popen, int]:
     exe = Path(sys.executable).parent / "sitl-boat"
     cmd = [str(exe) if exe.exists() else "sitl-boat", "--scenario", str(scenario),
-           "--listen", "tcp:127.0.0.1:0", "--speedup", f"{speedup:g}",
+           "--listen", "tcp:127.0.0.1:0", *pacing_args(speedup),
            "--truth", str(out / "truth.jsonl"), "--tlog", str(out / "vehicle.tlog")]
+    if seed is not None:
+        cmd += ["--seed", str(seed)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert proc.stdout is not None
     line = proc.stdout.readline()
@@ -128,20 +149,23 @@ def demo_command(args: argparse.Namespace) -> int:
         print(f"papf-companion: {exc}", file=sys.stderr)
         return 2
     wall0 = time.monotonic()
-    proc, port = start_simulator(args.scenario, args.speedup, out)
+    proc, port = start_simulator(args.scenario, args.speedup, out, args.seed)
     try:
         url = f"tcp:127.0.0.1:{port}"
         draft["connection"]["url"] = url
         (out / "service.yaml").write_text(yaml.safe_dump(draft, sort_keys=False))
         cfg = load_service_config(out / "service.yaml")
-        print(f"demo: sitl-boat on {url} at {args.speedup:g}x, scenario {args.scenario.name}",
+        pace = "in lockstep" if args.speedup is None else f"at {args.speedup:g}x"
+        print(f"demo: sitl-boat on {url} {pace}, scenario {args.scenario.name}",
               file=sys.stderr, flush=True)
         status = asyncio.run(_run_service(cfg, out, args))
     finally:
         stop_simulator(proc)
     wall_s = time.monotonic() - wall0
     states, truth = read_truth(out / "truth.jsonl")
-    summary = build_summary(status, truth, states, args, wall_s)
+    from papf_companion.demo_summary import build_summary
+
+    summary = build_summary(status, truth, states, args, wall_s, cfg, out)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     from papf_companion.demo_plot import plot_track
 
@@ -167,7 +191,7 @@ async def _run_service(cfg: Any, out: Path, args: argparse.Namespace) -> Any:
         if progress is not None:
             progress(st)
         if st.t_s > limit:
-            stop.set()
+            service.finish(st.t_s, f"--max-sim-s {limit:g} reached")
 
     stop = asyncio.Event()
     service = CompanionService(cfg, log_dir=out, progress=watch, exit_when_done=True)
@@ -175,38 +199,9 @@ async def _run_service(cfg: Any, out: Path, args: argparse.Namespace) -> Any:
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
     status = await service.run(stop)
-    # let the vehicle settle in HOLD for a moment of simulated time before truth is cut
-    await asyncio.sleep(max(0.1, 2.0 / args.speedup))
+    if args.speedup is not None:
+        # let the vehicle settle in HOLD for a moment of simulated time before truth is cut
+        # (in lockstep the service itself stays on for that long, in vehicle time)
+        await asyncio.sleep(max(0.1, 2.0 / args.speedup))
     return status
 
-
-def build_summary(status: Any, truth: dict[str, Any], states: list[dict[str, Any]],
-                  args: argparse.Namespace, wall_s: float) -> dict[str, Any]:
-    import itertools
-    import math
-
-    distance = 0.0
-    for a, b in itertools.pairwise(states):
-        distance += math.hypot(b["own"]["x_m"] - a["own"]["x_m"],
-                               b["own"]["y_m"] - a["own"]["y_m"])
-    mins = truth.get("min_distance_m", {})
-    return {
-        "scenario": str(args.scenario),
-        "goals_total": status.goals_total,
-        "goals_reached": status.goals_reached,
-        "finished": status.finished,
-        "time_s": round(status.t_s, 2),
-        "distance_m": round(distance, 2),
-        "collisions": int(truth.get("collisions", -1)),
-        "near_misses": int(truth.get("near_misses", -1)),
-        "near_miss_m": truth.get("near_miss_m"),
-        "min_clearance_m": {k.split(":", 1)[1]: v for k, v in mins.items()
-                            if k.startswith("obstacle:")},
-        "min_vessel_distance_m": {k.split(":", 1)[1]: v for k, v in mins.items()
-                                  if k.startswith("vessel:")},
-        "failsafe_events": status.failsafe_events,
-        "truth_events": truth.get("events", []),
-        "speedup": args.speedup,
-        "wall_s": round(wall_s, 2),
-        "service_cycles": status.cycles,
-    }

@@ -15,6 +15,7 @@ from typing import NoReturn
 
 from sitl_boat.autopilot import ParamError
 from sitl_boat.link import EndpointError, parse_endpoint
+from sitl_boat.lockstep import DEFAULT_TIMEOUT_S
 from sitl_boat.scenario import Home, ScenarioError, default_scenario, load_scenario
 from sitl_boat.sim import SimOptions, Simulation, apply_sim_overrides
 
@@ -44,8 +45,13 @@ def _build_parser() -> argparse.ArgumentParser:
                       help="simulated seconds per wall second (default 1); in every mode the "
                            "clock starts when the first client connects (at once with --out)")
     pace.add_argument("--lockstep", action="store_true",
-                      help="no wall-clock pacing: frames run back to back, all pending input "
-                           "is handled before each frame")
+                      help="no wall-clock pacing: each frame waits until every client that "
+                           "joined with a TIMESYNC request has answered the TIMESYNC request "
+                           "that ends what it was sent; with none joined, frames run back to "
+                           "back")
+    p.add_argument("--lockstep-timeout-s", type=float, default=DEFAULT_TIMEOUT_S, metavar="S",
+                   help="lockstep: wall seconds a joined client may take to answer before "
+                        f"the simulation goes on without it (default {DEFAULT_TIMEOUT_S:g})")
     p.add_argument("--home", metavar="LAT,LON,ALT,HDG", help="override the scenario home")
     p.add_argument("--seed", type=int, help="override the scenario's random seed")
     p.add_argument("--duration-s", type=float, metavar="T",
@@ -79,6 +85,9 @@ def make_simulation(argv: list[str] | None = None) -> Simulation:
     if args.duration_s is not None and not (math.isfinite(args.duration_s) and
                                             args.duration_s > 0):
         _fail(f"--duration-s {args.duration_s}: must be a number of seconds > 0")
+    if not (math.isfinite(args.lockstep_timeout_s) and args.lockstep_timeout_s > 0):
+        _fail(f"--lockstep-timeout-s {args.lockstep_timeout_s}: must be a number of seconds "
+              "> 0, e.g. 3")
     try:
         listens = [parse_endpoint(t) for t in (args.listen or ["tcp:127.0.0.1:5760"])]
         outs = [parse_endpoint(t) for t in args.out]
@@ -100,7 +109,7 @@ def make_simulation(argv: list[str] | None = None) -> Simulation:
     speedup = None if args.lockstep else (args.speedup if args.speedup is not None else 1.0)
     options = SimOptions(listens=listens, outs=outs, speedup=speedup,
                          duration_s=args.duration_s, seed=args.seed, truth_path=args.truth,
-                         tlog_path=args.tlog)
+                         tlog_path=args.tlog, lockstep_timeout_s=args.lockstep_timeout_s)
     scenario, options, settle = apply_sim_overrides(
         scenario, options, speedup_from_cli=args.speedup is not None or args.lockstep)
     try:

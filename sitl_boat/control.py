@@ -145,46 +145,51 @@ class Controller:
 
     def _drive(self, rate_radps: float, speed_mps: float, state: BoatState,
                dt_s: float) -> Actuators:
-        throttle = self._speed(speed_mps, state, dt_s)
-        steering = self._turn_rate(rate_radps, speed_mps, state, dt_s)
-        return Actuators(throttle=throttle, steering=steering)
+        # Speed over ground along the heading: what Rover's speed controller measures
+        # (GPS/EKF); both loops read it, so it is computed once.
+        h = state.heading_rad
+        u = state.vel_east_mps * math.sin(h) + state.vel_north_mps * math.cos(h)
+        throttle = self._speed(speed_mps, u, dt_s)
+        steering = self._turn_rate(rate_radps, speed_mps, u, state.yaw_rate_radps, dt_s)
+        return Actuators(throttle, steering)
 
-    def _turn_rate(self, rate_radps: float, speed_mps: float, state: BoatState,
-                   dt_s: float) -> float:
+    def _turn_rate(self, rate_radps: float, speed_mps: float, u: float,
+                   yaw_rate_radps: float, dt_s: float) -> float:
         g, boat = self.gains, self.boat
-        u = _forward_speed(state)
         limit = self._rate_max
-        if abs(u) > 1e-3:
-            limit = min(limit, g.lateral_accel_max_mps2 / abs(u))
+        abs_u = abs(u)
+        if abs_u > 1e-3:
+            limit = min(limit, g.lateral_accel_max_mps2 / abs_u)
         rate = _clamp(rate_radps, limit)
         self.desired_turn_rate_radps = rate
         # Plant: steady r = K * steering * g(u), K = max turn rate, g(u) = clamp(u / u_steer).
         eff = _clamp(u / boat.steer_full_speed_mps, 1.0)
         if abs(eff) < g.min_steer_effectiveness:
-            direction = 1.0 if (u if abs(u) > 1e-3 else speed_mps) >= 0.0 else -1.0
+            direction = 1.0 if (u if abs_u > 1e-3 else speed_mps) >= 0.0 else -1.0
             eff = direction * g.min_steer_effectiveness
         inv_gain = 1.0 / (boat.max_turn_rate_radps * eff)
-        err = rate - state.yaw_rate_radps
-        unsaturated = rate * inv_gain + g.rate_p * err * inv_gain + self._rate_i
+        err = rate - yaw_rate_radps
+        ff_p = rate * inv_gain + g.rate_p * err * inv_gain
         # Integrate only near the target rate while the output is unsaturated and the hull can
         # turn: the integrator trims small model errors, it must not wind up during transients.
-        if abs(unsaturated) < 1.0 and abs(u) > 0.1 and abs(err) < g.rate_i_window_radps:
+        if abs(ff_p + self._rate_i) < 1.0 and abs_u > 0.1 and abs(err) < g.rate_i_window_radps:
             self._rate_i = _clamp(self._rate_i + g.rate_i_per_s * err * inv_gain * dt_s,
                                   g.rate_i_max)
-        return _clamp(rate * inv_gain + g.rate_p * err * inv_gain + self._rate_i, 1.0)
+        return _clamp(ff_p + self._rate_i, 1.0)
 
-    def _speed(self, speed_mps: float, state: BoatState, dt_s: float) -> float:
+    def _speed(self, speed_mps: float, u: float, dt_s: float) -> float:
         g, boat = self.gains, self.boat
-        target = max(-boat.reverse_top_speed_mps, min(boat.top_speed_mps, speed_mps))
-        speed = _forward_speed(state)
-        ramped = self._speed_target if self._speed_target is not None else speed
-        step_max = self._speed_accel * dt_s
-        ramped += _clamp(target - ramped, step_max)
+        # max(-reverse, min(top, speed)) as comparisons, NaN included (it gives top)
+        target = speed_mps if speed_mps < boat.top_speed_mps else boat.top_speed_mps
+        if not target > -boat.reverse_top_speed_mps:
+            target = -boat.reverse_top_speed_mps
+        ramped = self._speed_target if self._speed_target is not None else u
+        ramped += _clamp(target - ramped, self._speed_accel * dt_s)
         self._speed_target = ramped
         self.desired_speed_mps = ramped
-        err = ramped - speed
-        ff = boat.throttle_for_speed(ramped)
-        out = ff + g.speed_p_per_mps * err + self._speed_i
+        err = ramped - u
+        ff_p = boat.throttle_for_speed(ramped) + g.speed_p_per_mps * err
+        out = ff_p + self._speed_i
         # Integrate only once the ramp has arrived (FF + P carry the transient) and only while
         # the output is unsaturated or the error unwinds it (anti-windup).
         settled = ramped == target and abs(err) < g.speed_i_window_mps
@@ -192,13 +197,7 @@ class Controller:
         if settled and (abs(out) < 1.0 or unwinds):
             self._speed_i = _clamp(self._speed_i + g.speed_i_per_mps_s * err * dt_s,
                                    g.speed_i_max)
-        return _clamp(ff + g.speed_p_per_mps * err + self._speed_i, 1.0)
-
-
-def _forward_speed(state: BoatState) -> float:
-    """Speed over ground along the heading: what Rover's speed controller measures (GPS/EKF)."""
-    h = state.heading_rad
-    return state.vel_east_mps * math.sin(h) + state.vel_north_mps * math.cos(h)
+        return _clamp(ff_p + self._speed_i, 1.0)
 
 
 def _clamp(value: float, limit: float) -> float:

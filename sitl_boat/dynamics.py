@@ -22,7 +22,7 @@ Model (per unit mass, see docs/sitl_boat_world.md for the derivation of the coef
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 TWO_PI = 2.0 * math.pi
 
@@ -55,6 +55,14 @@ class BoatParams:
     """Hull length (used for the ground-truth hull rectangle)."""
     beam_m: float = 1.0
     """Hull beam (used for the ground-truth hull rectangle)."""
+    # Derived coefficients, computed once: the controller and the physics read them every
+    # frame, and a frozen instance can never make them stale.
+    _c1: float = field(init=False, repr=False, compare=False)
+    _c2: float = field(init=False, repr=False, compare=False)
+    _step_c2: float = field(init=False, repr=False, compare=False)
+    """c2 as :func:`step` has always computed it (U * U rather than U ** 2, which can differ
+    in the last bit)."""
+    _reverse_top_mps: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         positive = ("top_speed_mps", "max_accel_mps2", "max_turn_rate_radps",
@@ -72,25 +80,31 @@ class BoatParams:
             value = getattr(self, name)
             if not (value >= 0.0 and math.isfinite(value)):
                 raise ValueError(f"BoatParams.{name} must be a finite number >= 0, got {value!r}")
+        a_max, f_lin, top = self.max_accel_mps2, self.linear_drag_fraction, self.top_speed_mps
+        c1 = a_max * f_lin / top
+        c2 = a_max * (1.0 - f_lin) / top ** 2
+        a_rev = a_max * self.reverse_thrust_ratio
+        reverse = a_rev / c1 if c2 == 0.0 else \
+            (-c1 + math.sqrt(c1 * c1 + 4.0 * c2 * a_rev)) / (2.0 * c2)
+        object.__setattr__(self, "_c1", c1)
+        object.__setattr__(self, "_c2", c2)
+        object.__setattr__(self, "_step_c2", a_max * (1.0 - f_lin) / (top * top))
+        object.__setattr__(self, "_reverse_top_mps", reverse)
 
     @property
     def linear_drag_per_s(self) -> float:
         """c1 in u_dot = a_T - c1*u - c2*u*|u|."""
-        return self.max_accel_mps2 * self.linear_drag_fraction / self.top_speed_mps
+        return self._c1
 
     @property
     def quadratic_drag_per_m(self) -> float:
         """c2 in u_dot = a_T - c1*u - c2*u*|u|."""
-        return self.max_accel_mps2 * (1.0 - self.linear_drag_fraction) / self.top_speed_mps ** 2
+        return self._c2
 
     @property
     def reverse_top_speed_mps(self) -> float:
         """Steady astern speed at full reverse throttle (positive number)."""
-        c1, c2 = self.linear_drag_per_s, self.quadratic_drag_per_m
-        a = self.max_accel_mps2 * self.reverse_thrust_ratio
-        if c2 == 0.0:
-            return a / c1
-        return (-c1 + math.sqrt(c1 * c1 + 4.0 * c2 * a)) / (2.0 * c2)
+        return self._reverse_top_mps
 
     def throttle_for_speed(self, speed_mps: float) -> float:
         """Throttle that holds ``speed_mps`` through the water in steady state (the model inverse).
@@ -98,11 +112,13 @@ class BoatParams:
         Used as the speed controller's feed-forward.
         """
         u = speed_mps
-        drag = self.linear_drag_per_s * u + self.quadratic_drag_per_m * u * abs(u)
+        drag = self._c1 * u + self._c2 * u * abs(u)
         thr = drag / self.max_accel_mps2
         if thr < 0.0:
             thr /= self.reverse_thrust_ratio if self.reverse_thrust_ratio > 0.0 else 1.0
-        return max(-1.0, min(1.0, thr))
+        # max(-1.0, min(1.0, thr)) without two builtin calls (NaN still gives 1.0)
+        thr = thr if thr < 1.0 else 1.0
+        return thr if thr > -1.0 else -1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -179,9 +195,8 @@ def step(state: BoatState, actuators: Actuators, env: EnvironmentSample, params:
 
     # Surge: thrust against linear + quadratic drag, acceleration-limited.
     thrust = throttle * a_max if throttle >= 0.0 else throttle * a_max * params.reverse_thrust_ratio
-    c1 = a_max * params.linear_drag_fraction / params.top_speed_mps
-    c2 = a_max * (1.0 - params.linear_drag_fraction) / (params.top_speed_mps
-                                                          * params.top_speed_mps)
+    c1 = params._c1
+    c2 = params._step_c2
     u_dot = _clamp(thrust - c1 * u - c2 * u * abs(u), a_max)
     u_new = u + u_dot * dt_s
     if (u > 0.0 > u_new or u < 0.0 < u_new) and thrust == 0.0:
@@ -209,13 +224,6 @@ def step(state: BoatState, actuators: Actuators, env: EnvironmentSample, params:
     k_wind = params.wind_drift_coeff
     ve = u_new * s + v_new * c + env.current_east_mps + k_wind * env.wind_east_mps
     vn = u_new * c - v_new * s + env.current_north_mps + k_wind * env.wind_north_mps
-    return BoatState(
-        x_east_m=state.x_east_m + ve * dt_s,
-        y_north_m=state.y_north_m + vn * dt_s,
-        heading_rad=heading,
-        surge_mps=u_new,
-        sway_mps=v_new,
-        yaw_rate_radps=r_new,
-        vel_east_mps=ve,
-        vel_north_mps=vn,
-    )
+    # positional: a frozen dataclass's keyword __init__ costs ~1 us more, every frame
+    return BoatState(state.x_east_m + ve * dt_s, state.y_north_m + vn * dt_s, heading, u_new,
+                     v_new, r_new, ve, vn)

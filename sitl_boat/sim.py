@@ -22,11 +22,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from sitl_boat.autopilot import Autopilot, MavCodec, Outgoing
 from sitl_boat.autopilot.estimate import DEFAULT_EKF_SETTLE_S
 from sitl_boat.autopilot.params import ParamSpec, ParamType
 from sitl_boat.clock import FrameClock
-from sitl_boat.link import Endpoint, LinkHub
+from sitl_boat.link import Endpoint, LinkHub, TcpLink
+from sitl_boat.lockstep import DEFAULT_TIMEOUT_S, Lockstep
 from sitl_boat.scenario import Scenario
 from sitl_boat.tlog import TlogWriter
 from sitl_boat.world import World
@@ -51,6 +54,8 @@ class SimOptions:
     tlog_path: Path | None = None
     physics_hz: float = DEFAULT_PHYSICS_HZ
     epoch_unix_s: float | None = None
+    lockstep_timeout_s: float = DEFAULT_TIMEOUT_S
+    """Lockstep: wall seconds a joined client may take to answer before the sim goes on."""
 
 
 def sim_param_specs(scenario: Scenario, options: SimOptions, settle_s: float,
@@ -169,6 +174,10 @@ class Simulation:
         self.dt_s = 1.0 / options.physics_hz
         self.clock = FrameClock(self.dt_s, options.speedup)
         self.hub = LinkHub(options.listens, options.outs)
+        self.lockstep: Lockstep | None = Lockstep(options.lockstep_timeout_s) \
+            if self.clock.lockstep else None
+        self._first_link_wall_s: float | None = None
+        self._late_clock: FrameClock | None = None
         self.tlog: TlogWriter | None = None
         """Opened by open() once the sockets are bound, so a failed start leaves it alone."""
         self._tlog_codec = MavCodec()
@@ -227,9 +236,14 @@ class Simulation:
                     break
                 if not self._started:
                     self._handle(self.hub.poll(0.05))
-                    if self.hub.links:
+                    if self._may_start():
                         self._started = True
                         self.clock.reanchor()
+                    continue
+                if self.lockstep is not None:
+                    if not self._lockstep_wait():
+                        continue
+                    self.frame()
                     continue
                 wait = self.clock.wall_wait_s()
                 self._handle(self.hub.poll(wait))
@@ -241,9 +255,70 @@ class Simulation:
             self.shutdown()
         return 0
 
+    def _may_start(self) -> bool:
+        """Whether the simulated clock may start: a client is there (see the module doc).
+
+        In lockstep it waits for the first client to join, so the boot a companion sees does
+        not depend on how fast it connected; a client that never joins (a ground station
+        alone) starts it after the lockstep budget.
+        """
+        if not self.hub.links:
+            self._first_link_wall_s = None  # the budget runs for a client that is there
+            return False
+        if self.lockstep is None:
+            return True
+        if self.lockstep.clients:
+            return True
+        wall = time.monotonic()
+        if self._first_link_wall_s is None:
+            self._first_link_wall_s = wall
+        return wall - self._first_link_wall_s >= self.lockstep.timeout_s
+
+    def _lockstep_wait(self) -> bool:
+        """Handle input until every joined client has answered; False while time must stand
+        still (all joined clients have left, or a stop was asked for)."""
+        ls = self.lockstep
+        assert ls is not None
+        self._handle(self.hub.poll(0.0))
+        while not self._stop:
+            if ls.holding:
+                self._handle(self.hub.poll(0.05))
+                return False
+            if not ls.owing():
+                return self._pace_if_late()
+            wait = ls.wait_s(time.monotonic())
+            if wait <= 0.0:
+                for client in ls.expire(time.monotonic(), self.world.time_s):
+                    print(f"sitl-boat: lockstep: link {client.link} did not answer within "
+                          f"{ls.timeout_s:g} s (wall); going on without it until it answers "
+                          f"(counted in the truth log)", file=sys.stderr, flush=True)
+                continue
+            self._handle(self.hub.poll(wait))
+        return False
+
+    def _pace_if_late(self) -> bool:
+        """While every joined client is late, time runs at the real rate, as a vehicle's
+        clock goes on without its companion; frames back to back once one answers again."""
+        ls = self.lockstep
+        assert ls is not None
+        late = bool(ls.clients) and all(c.late for c in ls.clients.values())
+        if not late:
+            self._late_clock = None
+            return True
+        if self._late_clock is None:
+            self._late_clock = FrameClock(self.dt_s, 1.0)
+        clock = self._late_clock
+        while not self._stop and (wait := clock.wall_wait_s()) > 0.0:
+            self._handle(self.hub.poll(wait))
+            if ls.owing() or ls.holding:
+                return False  # a late client answered (wait for it again), or all left
+        clock.advance()
+        return not self._stop
+
     def _handle(self, events: list[Any]) -> None:
         ap = self.autopilot
         now = self.world.time_s
+        ls = self.lockstep
         for event in events:
             if event.kind == "data":
                 link = self.hub.links.get(event.link)
@@ -253,6 +328,11 @@ class Simulation:
                 for msg in link.codec.decode(event.data):
                     if self.tlog is not None:
                         self.tlog.write(self.epoch_unix_s + now, bytes(msg.get_msgbuf()))
+                    if ls is not None and msg.get_type() == "TIMESYNC":
+                        if msg.tc1 == 0:
+                            ls.join(event.link)
+                        else:
+                            ls.answer(event.link, int(msg.ts1), time.monotonic())
                     ap.receive(event.link, msg, now)
                 bad = link.codec.bad_frames + link.codec.parse_errors - before
                 if bad:
@@ -261,6 +341,8 @@ class Simulation:
                 ap.add_link(event.link)
             elif event.kind == "close":
                 ap.remove_link(event.link)
+                if ls is not None:
+                    ls.leave(event.link)
         self._flush()
 
     def frame(self) -> None:
@@ -277,21 +359,31 @@ class Simulation:
             self._send(out)
 
     def _send(self, out: list[Outgoing]) -> None:
-        """Pack and send each message; one that cannot be packed is counted and dropped."""
+        """Pack and send each message; one that cannot be packed is counted and dropped.
+
+        What goes to one TCP client is sent in one write (a frame's telemetry, then the
+        lockstep request): one wake-up of the reader instead of one per message.
+        """
         links = self.hub.links
         tlog = self.tlog
         stamp = self.epoch_unix_s + self.world.time_s
+        reached: set[int] = set()
+        batches: dict[int, bytearray] = {}
         for item in out:
             first: bytes | None = None
             failed = False
-            targets = list(links.values()) if item.link is None else \
-                [links[item.link]] if item.link in links else []
-            for link in targets:
+            targets = list(links.items()) if item.link is None else \
+                [(item.link, links[item.link])] if item.link in links else []
+            for link_id, link in targets:
                 data = link.codec.try_encode(item.msg)
                 if data is None:
                     failed = True
                     break
-                link.send(data)
+                if isinstance(link, TcpLink):
+                    batches.setdefault(link_id, bytearray()).extend(data)
+                else:
+                    link.send(data)
+                reached.add(link_id)
                 if first is None:
                     first = data
             if not failed and first is None and tlog is not None:
@@ -302,6 +394,33 @@ class Simulation:
                 continue
             if tlog is not None and first is not None:
                 tlog.write(stamp, first)
+        if self.lockstep is not None:
+            self._request_answers(reached, stamp, batches)
+        for link_id, buf in batches.items():
+            link = links.get(link_id)
+            if link is not None:
+                link.send(bytes(buf))
+
+    def _request_answers(self, reached: set[int], stamp: float,
+                         batches: dict[int, bytearray]) -> None:
+        """End what each joined client was just sent with a TIMESYNC request to answer."""
+        ls = self.lockstep
+        assert ls is not None
+        for link_id in sorted(reached):
+            link = self.hub.links.get(link_id)
+            if link is None or link_id not in ls.clients:
+                continue
+            token = ls.token(self.autopilot.now_s)
+            data = link.codec.try_encode(mavlink.MAVLink_timesync_message(0, token))
+            if data is None:
+                continue
+            if link_id in batches:
+                batches[link_id].extend(data)
+            else:
+                link.send(data)
+            ls.sent(link_id, token, time.monotonic())
+            if self.tlog is not None:
+                self.tlog.write(stamp, data)
 
     def _encode_failed(self, msg: Any) -> None:
         """Count a message that could not be packed; say so once per message type."""
@@ -322,4 +441,5 @@ class Simulation:
             if self.tlog is not None:
                 self.tlog.close()
             if self.options.truth_path is not None:
-                self.world.write_truth_log(self.options.truth_path)
+                extra = {"lockstep": self.lockstep.summary()} if self.lockstep else None
+                self.world.write_truth_log(self.options.truth_path, extra)

@@ -127,9 +127,9 @@ class AisReport:
 class Vessel:
     """A traffic vessel's mutable kinematic state; one ``advance`` per physics step."""
 
-    __slots__ = ("_course", "_end", "_nav", "_route", "_turn_rate", "_wp", "heading_rad",
-                 "last_report_s", "spec", "speed_mps", "turn_rate_radps", "x_east_m",
-                 "y_north_m")
+    __slots__ = ("_course", "_end", "_interval", "_nav", "_route", "_turn_rate", "_velocity",
+                 "_wp", "heading_rad", "last_report_s", "spec", "speed_mps", "turn_rate_radps",
+                 "x_east_m", "y_north_m")
 
     def __init__(self, spec: VesselSpec) -> None:
         self.spec = spec
@@ -150,6 +150,10 @@ class Vessel:
         self.speed_mps = 0.0
         self.turn_rate_radps = 0.0
         self.last_report_s: float | None = None
+        self._velocity: tuple[float, float, float, float] | None = None
+        """(heading, speed, east, north): speed * sin / cos of the heading last moved along."""
+        self._interval: tuple[float, int, float] | None = None
+        """(speed, nav status, AIS report interval) last looked up."""
 
     @property
     def nav_status(self) -> int:
@@ -192,8 +196,13 @@ class Vessel:
             rate = turn / dt_s if dt_s > 0.0 else 0.0
             self.heading_rad = (self.heading_rad + turn) % TWO_PI
         h = self.heading_rad
-        self.x_east_m += speed * math.sin(h) * dt_s
-        self.y_north_m += speed * math.cos(h) * dt_s
+        vel = self._velocity
+        # ``is``: the same float object, so an exact test; a vessel holding its course keeps
+        # its heading object and skips the trigonometry
+        if vel is None or vel[0] is not h or vel[1] is not speed:
+            vel = self._velocity = (h, speed, speed * math.sin(h), speed * math.cos(h))
+        self.x_east_m += vel[2] * dt_s
+        self.y_north_m += vel[3] * dt_s
         self.speed_mps = speed
         self.turn_rate_radps = rate
         self._course = h
@@ -209,7 +218,12 @@ class Vessel:
         last = self.last_report_s
         if last is None:
             return True
-        return time_s - last >= ais_report_interval_s(self.speed_mps, self._nav) - 1e-9
+        cached = self._interval
+        if cached is None or cached[0] != self.speed_mps or cached[1] != self._nav:
+            speed = self.speed_mps
+            cached = self._interval = (speed, self._nav, ais_report_interval_s(speed,
+                                                                               self._nav))
+        return time_s - last >= cached[2] - 1e-9
 
     def make_report(self, time_s: float, frame: LocalFrame) -> AisReport:
         """Build the position report for now and remember when it was sent."""

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+import numpy as np
+import shapely
 from shapely.geometry import Polygon
 
 from sitl_boat.geodesy import LocalFrame
@@ -36,20 +38,27 @@ class Obstacle:
     polygon: Polygon
 
 
-def hull_polygon(x_east_m: float, y_north_m: float, heading_rad: float, length_m: float,
-                 beam_m: float) -> Polygon:
-    """The hull rectangle at a pose (heading is NED: 0 = north, clockwise)."""
+def hull_corners(x_east_m: float, y_north_m: float, heading_rad: float, length_m: float,
+                 beam_m: float) -> list[tuple[float, float]]:
+    """The four corners of the hull rectangle at a pose (heading is NED: 0 = north,
+    clockwise)."""
     s, c = math.sin(heading_rad), math.cos(heading_rad)
     hl, hb = 0.5 * length_m, 0.5 * beam_m
     # forward unit vector (east, north) = (s, c); starboard = (c, -s)
     fx, fy = s * hl, c * hl
     sx, sy = c * hb, -s * hb
-    return Polygon([
+    return [
         (x_east_m + fx + sx, y_north_m + fy + sy),
         (x_east_m + fx - sx, y_north_m + fy - sy),
         (x_east_m - fx - sx, y_north_m - fy - sy),
         (x_east_m - fx + sx, y_north_m - fy + sy),
-    ])
+    ]
+
+
+def hull_polygon(x_east_m: float, y_north_m: float, heading_rad: float, length_m: float,
+                 beam_m: float) -> Polygon:
+    """The hull rectangle at a pose (heading is NED: 0 = north, clockwise)."""
+    return Polygon(hull_corners(x_east_m, y_north_m, heading_rad, length_m, beam_m))
 
 
 @dataclass(frozen=True, slots=True)
@@ -124,11 +133,17 @@ class TruthTracker:
     # --- detection ----------------------------------------------------------------------
     def check(self, time_s: float, x_east_m: float, y_north_m: float, heading_rad: float,
               vessels: Sequence[Vessel]) -> list[dict[str, Any]]:
-        """Update minimum distances and encounter states; return the events this produced."""
+        """Update minimum distances and encounter states; return the events this produced.
+
+        The hulls of everything inside the coarse bound are built by one ``shapely.polygons``
+        call: building shapely geometries one by one costs far more than measuring them.
+        """
         new_events: list[dict[str, Any]] = []
         coarse = self.config.exact_within_m
         own_r = self._own_radius
-        hull: Polygon | None = None
+        near: list[_Target] = []
+        others: list[Polygon] = []
+        rings: list[list[tuple[float, float]]] = []
         for target, (minx, miny, maxx, maxy), obstacle in zip(
                 self._obstacle_targets, self._obstacle_bounds, self.obstacles, strict=True):
             dx = max(minx - x_east_m, 0.0, x_east_m - maxx)
@@ -137,11 +152,8 @@ class TruthTracker:
             if lower > coarse:
                 _far(target, lower)
                 continue
-            if hull is None:
-                hull = hull_polygon(x_east_m, y_north_m, heading_rad, self.own_length_m,
-                                    self.own_beam_m)
-            distance = hull.distance(obstacle.polygon)
-            self._judge(target, distance, time_s, new_events)
+            near.append(target)
+            others.append(obstacle.polygon)
         for v in vessels:
             mmsi = v.spec.mmsi
             target = self._vessel_targets.get(mmsi)
@@ -152,11 +164,16 @@ class TruthTracker:
             if lower > coarse:
                 _far(target, lower)
                 continue
-            if hull is None:
-                hull = hull_polygon(x_east_m, y_north_m, heading_rad, self.own_length_m,
-                                    self.own_beam_m)
-            other = hull_polygon(v.x_east_m, v.y_north_m, v.heading_rad, v.spec.length_m,
-                                 v.spec.beam_m)
+            near.append(target)
+            rings.append(hull_corners(v.x_east_m, v.y_north_m, v.heading_rad, v.spec.length_m,
+                                      v.spec.beam_m))
+        if not near:
+            return new_events
+        own = hull_corners(x_east_m, y_north_m, heading_rad, self.own_length_m, self.own_beam_m)
+        hulls = shapely.polygons(np.array([own, *rings])).tolist()
+        hull = hulls[0]
+        others.extend(hulls[1:])
+        for target, other in zip(near, others, strict=True):
             self._judge(target, hull.distance(other), time_s, new_events)
         return new_events
 

@@ -242,9 +242,13 @@ class World:
     def truth_summary(self) -> dict[str, Any]:
         return self.truth.summary()
 
-    def write_truth_log(self, path: str | Path) -> None:
-        """Write every truth record gathered so far, then a summary line, as JSON lines."""
+    def write_truth_log(self, path: str | Path, extra: dict[str, Any] | None = None) -> None:
+        """Write every truth record gathered so far, then a summary line, as JSON lines.
+
+        ``extra`` adds keys to the summary (the main loop's own account, e.g. lockstep).
+        """
+        summary = {**self.truth.summary(), **(extra or {})}
         with TruthLogWriter(path) as writer:
             writer.write(self.truth.records)
             writer.write([{"t_s": round(self.time_s, 6),
-                           "summary": json.loads(json.dumps(self.truth.summary()))}])
+                           "summary": json.loads(json.dumps(summary))}])

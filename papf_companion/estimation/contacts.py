@@ -29,15 +29,7 @@ import math
 from dataclasses import dataclass
 
 from papf_companion.estimation.cpa import cpa_tcpa
-from papf_companion.estimation.cv import (
-    IVX,
-    IVY,
-    IX,
-    IY,
-    ConstantVelocityFilter,
-    continuous_accel_noise,
-    position_std_m,
-)
+from papf_companion.estimation.cv import ConstantVelocityFilter, continuous_accel_noise
 from papf_companion.estimation.jumps import JumpStreak
 from papf_companion.estimation.samples import AisSample, UpdateResult, check_positive_params
 from papf_companion.geodesy import LocalFrame
@@ -271,14 +263,14 @@ class ContactTracker:
         track = self._tracks.get(mmsi)
         if track is None or self._expired(track, now_s):
             return None
-        x, cov = track.filter.predicted(now_s)
-        vx, vy = float(x[IVX]), float(x[IVY])
+        state = track.filter.prediction(now_s)
+        vx, vy = state.vx_mps, state.vy_mps
         reported = track.length_m is not None and track.beam_m is not None
         return ContactTrack(
             mmsi=mmsi,
             name=track.name,
-            x_m=float(x[IX]),
-            y_m=float(x[IY]),
+            x_m=state.x_m,
+            y_m=state.y_m,
             vx_mps=vx,
             vy_mps=vy,
             speed_mps=math.hypot(vx, vy),
@@ -286,7 +278,7 @@ class ContactTracker:
             heading_enu_rad=track.heading_enu_rad,
             length_m=track.length_m if track.length_m is not None else p.default_length_m,
             beam_m=track.beam_m if track.beam_m is not None else p.default_beam_m,
-            pos_std_m=position_std_m(cov),
+            pos_std_m=state.pos_std_m,
             age_s=max(0.0, now_s - track.last_report_t_s),
             n_reports=track.n_reports,
             nav_status=track.nav_status,

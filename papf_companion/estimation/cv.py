@@ -1,4 +1,4 @@
-"""A constant-velocity Kalman filter in local ENU metres: filterpy, behind our own types.
+"""A constant-velocity Kalman filter in local ENU metres, behind our own types.
 
 Own ship and every contact share this model: state (x, vx, y, vy), random acceleration as
 process noise (one 2x2 block per axis) and position (+ optional velocity) measurements. Two
@@ -9,6 +9,10 @@ noise models, because the update intervals differ by three orders of magnitude:
   velocity variance growing linearly with time, right for AIS contacts reporting every 2 s
   to 3 min. (The discrete model there would let a moored vessel's velocity wander by
   accel x 180 s.)
+The axes never couple, so the filter is two closed-form (position, velocity) filters
+(`axis.RateAxis`): a few float operations a step where filterpy's general matrix code spends
+tens of microseconds on small arrays, and the service predicts every contact every cycle and
+fuses several samples a message.
 The state order is declared once, in `STATE`; the rest of the package asks for named indices.
 """
 
@@ -16,21 +20,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
-from filterpy.kalman import KalmanFilter
+
+from papf_companion.estimation.axis import RateAxis
 
 STATE = ("x_m", "vx_mps", "y_m", "vy_mps")
 """Ordered by dimension (each position followed by its rate): `order_by_dim=True` below."""
 IX, IVX, IY, IVY = (STATE.index(n) for n in ("x_m", "vx_mps", "y_m", "vy_mps"))
 POSITION = (IX, IY)
 VELOCITY = (IVX, IVY)
-_H_ROWS = {name: np.eye(len(STATE))[STATE.index(name)] for name in STATE}
-H_POSITION = np.array([_H_ROWS["x_m"], _H_ROWS["y_m"]])
-H_VELOCITY = np.array([_H_ROWS["vx_mps"], _H_ROWS["vy_mps"]])
-H_POSITION_VELOCITY = np.array(
-    [_H_ROWS["x_m"], _H_ROWS["y_m"], _H_ROWS["vx_mps"], _H_ROWS["vy_mps"]]
-)
 
 
 def transition(dt_s: float) -> np.ndarray:
@@ -41,8 +41,8 @@ def transition(dt_s: float) -> np.ndarray:
     return f
 
 
-NoiseModel = Callable[[float], np.ndarray]
-"""dt_s -> Q (in STATE order)."""
+AxisNoise = tuple[float, float, float]
+"""One axis's Q entries for a step: (position, position-velocity, velocity)."""
 
 
 def _per_axis(pos_var: float, cross: float, vel_var: float) -> np.ndarray:
@@ -54,6 +54,19 @@ def _per_axis(pos_var: float, cross: float, vel_var: float) -> np.ndarray:
     return q
 
 
+class NoiseModel:
+    """dt_s -> Q: `per_axis(dt_s)` one axis's entries (what the filter uses), a call the
+    whole 4x4 matrix in STATE order."""
+
+    __slots__ = ("per_axis",)
+
+    def __init__(self, per_axis: Callable[[float], AxisNoise]) -> None:
+        self.per_axis = per_axis
+
+    def __call__(self, dt_s: float) -> np.ndarray:
+        return _per_axis(*self.per_axis(dt_s))
+
+
 # The two Q's below are filterpy's Q_discrete_white_noise / Q_continuous_white_noise
 # (dim=2, block_size=2, order_by_dim=True) in closed form: filterpy builds them through
 # scipy's block_diag (~40 us each), and the service predicts every contact every cycle with a
@@ -62,27 +75,33 @@ def discrete_accel_noise(accel_std_mps2: float) -> NoiseModel:
     """Q for an acceleration constant over each step, 1 sigma per axis."""
     var = accel_std_mps2**2
 
-    def q(dt_s: float) -> np.ndarray:
+    def q(dt_s: float) -> AxisNoise:
         dt2 = dt_s * dt_s
-        return _per_axis(0.25 * dt2 * dt2 * var, 0.5 * dt2 * dt_s * var, dt2 * var)
+        return 0.25 * dt2 * dt2 * var, 0.5 * dt2 * dt_s * var, dt2 * var
 
-    return q
+    return NoiseModel(q)
 
 
 def continuous_accel_noise(accel_psd_m2ps3: float) -> NoiseModel:
     """Q for white acceleration of the given spectral density per axis (m^2/s^3)."""
     psd = accel_psd_m2ps3
 
-    def q(dt_s: float) -> np.ndarray:
+    def q(dt_s: float) -> AxisNoise:
         dt2 = dt_s * dt_s
-        return _per_axis(dt2 * dt_s / 3.0 * psd, 0.5 * dt2 * psd, dt_s * psd)
+        return dt2 * dt_s / 3.0 * psd, 0.5 * dt2 * psd, dt_s * psd
 
-    return q
+    return NoiseModel(q)
 
 
-def chi2_gate(innovation: np.ndarray, covariance: np.ndarray) -> float:
-    """Squared Mahalanobis distance of an innovation (compare with a chi-square quantile)."""
-    return float(innovation @ np.linalg.solve(covariance, innovation))
+class Prediction(NamedTuple):
+    """The filter's state at a time, as plain floats."""
+
+    x_m: float
+    y_m: float
+    vx_mps: float
+    vy_mps: float
+    pos_std_m: float
+    """1-sigma position uncertainty along the worst direction (see `position_std_m`)."""
 
 
 class ConstantVelocityFilter:
@@ -101,56 +120,64 @@ class ConstantVelocityFilter:
     ):
         self.noise = noise
         self.t_s = t_s
-        self._kf = KalmanFilter(dim_x=len(STATE), dim_z=2)
-        x = np.zeros(len(STATE))
-        x[[IX, IY, IVX, IVY]] = (x_m, y_m, vx_mps, vy_mps)
-        self._kf.x = x.reshape(-1, 1)
-        diag = np.zeros(len(STATE))
-        diag[list(POSITION)] = pos_var_m2
-        diag[list(VELOCITY)] = vel_var_m2ps2
-        self._kf.P = np.diag(diag)
+        self._ax = RateAxis(float(x_m), float(vx_mps), pos_var_m2, vel_var_m2ps2)
+        self._ay = RateAxis(float(y_m), float(vy_mps), pos_var_m2, vel_var_m2ps2)
 
     @property
     def x(self) -> np.ndarray:
         """The state in STATE order (a copy)."""
-        return self._kf.x[:, 0].copy()
+        out = np.empty(len(STATE))
+        out[[IX, IVX, IY, IVY]] = (self._ax.value, self._ax.rate, self._ay.value,
+                                   self._ay.rate)
+        return out
 
     @property
     def covariance(self) -> np.ndarray:
-        return self._kf.P.copy()
+        return _covariance(self._ax.a, self._ax.b, self._ax.c, self._ay.a, self._ay.b,
+                           self._ay.c)
+
+    def _axes_at(self, t_s: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        dt = max(0.0, t_s - self.t_s)
+        q = self.noise.per_axis(dt)
+        return self._ax.predicted(dt, *q), self._ay.predicted(dt, *q)
 
     def predicted(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
         """(state, covariance) at t_s without changing the filter; never predicts backwards."""
-        dt = max(0.0, t_s - self.t_s)
-        f = transition(dt)
-        x = f @ self._kf.x[:, 0]
-        p = f @ self._kf.P @ f.T + self.noise(dt)
-        return x, p
+        (x, vx, ax, bx, cx), (y, vy, ay, by, cy) = self._axes_at(t_s)
+        state = np.empty(len(STATE))
+        state[[IX, IVX, IY, IVY]] = (x, vx, y, vy)
+        return state, _covariance(ax, bx, cx, ay, by, cy)
+
+    def prediction(self, t_s: float) -> Prediction:
+        """`predicted` as plain floats, without building arrays (the per-cycle path)."""
+        (x, vx, ax, _, _), (y, vy, ay, _, _) = self._axes_at(t_s)
+        return Prediction(x, y, vx, vy, _largest_std(ax, ay, 0.0))
 
     def advance(self, t_s: float) -> None:
         """Predict forward to t_s (no-op for t_s at or before the filter's time)."""
         dt = t_s - self.t_s
         if dt > 0.0:
-            self._kf.predict(F=transition(dt), Q=self.noise(dt))
+            q = self.noise.per_axis(dt)
+            self._ax.predict(dt, *q)
+            self._ay.predict(dt, *q)
             self.t_s = t_s
-
-    def _gate(self, t_s: float, z: np.ndarray, h: np.ndarray, var: float) -> float:
-        x, p = self.predicted(t_s)
-        s = h @ p @ h.T + np.eye(len(z)) * var
-        return chi2_gate(z - h @ x, s)
 
     def position_gate(self, t_s: float, x_m: float, y_m: float, pos_var_m2: float) -> float:
         """Squared Mahalanobis distance of a position measured at t_s from the prediction.
 
         Pure: a measurement that fails the gate leaves the filter exactly as it was.
         """
-        return self._gate(t_s, np.array([x_m, y_m]), H_POSITION, pos_var_m2)
+        (px, _, ax, _, _), (py, _, ay, _, _) = self._axes_at(t_s)
+        ix, iy = x_m - px, y_m - py
+        return ix * ix / (ax + pos_var_m2) + iy * iy / (ay + pos_var_m2)
 
     def velocity_gate(
         self, t_s: float, velocity_mps: tuple[float, float], vel_var_m2ps2: float
     ) -> float:
         """Squared Mahalanobis distance of a (vx, vy) measured at t_s from the prediction."""
-        return self._gate(t_s, np.array(velocity_mps), H_VELOCITY, vel_var_m2ps2)
+        (_, vx, _, _, cx), (_, vy, _, _, cy) = self._axes_at(t_s)
+        ix, iy = velocity_mps[0] - vx, velocity_mps[1] - vy
+        return ix * ix / (cx + vel_var_m2ps2) + iy * iy / (cy + vel_var_m2ps2)
 
     def update(
         self,
@@ -164,12 +191,25 @@ class ConstantVelocityFilter:
         """Predict to t_s, then fuse a position (and, when given, a (vx, vy) velocity)."""
         self.advance(t_s)
         if velocity_mps is None:
-            z = np.array([[x_m], [y_m]])
-            self._kf.update(z, R=np.eye(2) * pos_var_m2, H=H_POSITION)
+            self._ax.update_value(x_m, pos_var_m2)
+            self._ay.update_value(y_m, pos_var_m2)
             return
-        z = np.array([[x_m], [y_m], [velocity_mps[0]], [velocity_mps[1]]])
-        r = np.diag([pos_var_m2, pos_var_m2, vel_var_m2ps2, vel_var_m2ps2])
-        self._kf.update(z, R=r, H=H_POSITION_VELOCITY)
+        self._ax.update_both(x_m, velocity_mps[0], pos_var_m2, vel_var_m2ps2)
+        self._ay.update_both(y_m, velocity_mps[1], pos_var_m2, vel_var_m2ps2)
+
+
+def _covariance(ax: float, bx: float, cx: float, ay: float, by: float, cy: float
+                ) -> np.ndarray:
+    p = np.zeros((len(STATE), len(STATE)))
+    p[IX, IX], p[IX, IVX], p[IVX, IX], p[IVX, IVX] = ax, bx, bx, cx
+    p[IY, IY], p[IY, IVY], p[IVY, IY], p[IVY, IVY] = ay, by, by, cy
+    return p
+
+
+def _largest_std(a: float, c: float, b: float) -> float:
+    half = 0.5 * (a - c)
+    largest = 0.5 * (a + c) + math.sqrt(half * half + b * b)
+    return math.sqrt(max(0.0, largest))
 
 
 def position_std_m(covariance: np.ndarray) -> float:
@@ -177,9 +217,5 @@ def position_std_m(covariance: np.ndarray) -> float:
 
     The larger eigenvalue of the 2x2 position block, in closed form.
     """
-    a = float(covariance[IX, IX])
-    c = float(covariance[IY, IY])
-    b = float(covariance[IX, IY])
-    half = 0.5 * (a - c)
-    largest = 0.5 * (a + c) + math.sqrt(half * half + b * b)
-    return math.sqrt(max(0.0, largest))
+    return _largest_std(float(covariance[IX, IX]), float(covariance[IY, IY]),
+                        float(covariance[IX, IY]))

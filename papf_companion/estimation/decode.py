@@ -57,6 +57,7 @@ AIS_FLAGS_VALID_NAME = 4096
 AIS_NAV_STATUS_UNKNOWN = 15
 
 Sample = PositionSample | HeadingSample | GpsQuality | AisSample
+_NUMBER = (int, float)  # isinstance with a tuple: a `|` union is rebuilt at every call
 P = ParamSpec("P")
 R = TypeVar("R")
 
@@ -91,15 +92,19 @@ def _guard(expected: str) -> Callable[[Callable[P, R]], Callable[P, R | Rejected
     return wrap
 
 
+_MISSING = object()
+
+
 def _get(msg: Any, name: str) -> Any:
-    if not hasattr(msg, name):
+    value = getattr(msg, name, _MISSING)
+    if value is _MISSING:
         raise _RejectedError(name, None, f"{msg.get_type()} has no field {name!r}")
-    return getattr(msg, name)
+    return value
 
 
 def _number(msg: Any, name: str, low: float, high: float, what: str) -> float:
     value = _get(msg, name)
-    if isinstance(value, bool) or not isinstance(value, int | float):
+    if isinstance(value, bool) or not isinstance(value, _NUMBER):
         raise _RejectedError(name, value, f"{what} is not a number")
     if not math.isfinite(value):
         raise _RejectedError(name, value, f"{what} is not a finite number")

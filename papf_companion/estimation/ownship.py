@@ -23,15 +23,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from papf_companion.estimation.cv import (
-    IVX,
-    IVY,
-    IX,
-    IY,
-    ConstantVelocityFilter,
-    discrete_accel_noise,
-    position_std_m,
-)
+from papf_companion.estimation.cv import ConstantVelocityFilter, discrete_accel_noise
 from papf_companion.estimation.heading import HeadingFilter
 from papf_companion.estimation.jumps import JumpStreak
 from papf_companion.estimation.samples import (
@@ -109,12 +101,15 @@ class OwnShipEstimate:
     reason: str
 
 
+_NUMBER = (int, float)  # isinstance with a tuple: a `|` union is rebuilt at every call
+
+
 def _rank(source: str, ranking: tuple[str, ...]) -> int:
     return ranking.index(source) if source in ranking else len(ranking)
 
 
 def _finite(value: float | None) -> bool:
-    return value is None or (isinstance(value, int | float) and math.isfinite(value))
+    return value is None or (isinstance(value, _NUMBER) and math.isfinite(value))
 
 
 class OwnShipFilter:
@@ -127,7 +122,7 @@ class OwnShipFilter:
         self._heading: HeadingFilter | None = None
         self._last_position_t_s = -math.inf
         self._last_heading_t_s = -math.inf
-        self._heard: dict[str, float] = {}
+        self._heard: dict[tuple[str, str], float] = {}
         self._streak = JumpStreak(self.params.jump_consistency_m)
         self._quality: GpsQuality | None = None
         self._no_fix_since_s: float | None = None
@@ -152,11 +147,11 @@ class OwnShipFilter:
         self, source: str, ranking: tuple[str, ...], kind: str, t_s: float
     ) -> str | None:
         """The better source still live (heard within source_quiet_s), if any."""
-        key = f"{kind}:{source}"
+        key = (kind, source)
         self._heard[key] = max(t_s, self._heard.get(key, -math.inf))
         rank = _rank(source, ranking)
         for better in ranking[:rank]:
-            heard = self._heard.get(f"{kind}:{better}")
+            heard = self._heard.get((kind, better))
             if heard is not None and t_s - heard < self.params.source_quiet_s:
                 return better
         return None
@@ -241,8 +236,8 @@ class OwnShipFilter:
         assert self._pos is not None
         self.rejected_jumps += 1
         count = self._streak.add(t_s, x, y, velocity)
-        predicted, _ = self._pos.predicted(t_s)
-        distance = math.hypot(x - predicted[IX], y - predicted[IY])
+        predicted = self._pos.prediction(t_s)
+        distance = math.hypot(x - predicted.x_m, y - predicted.y_m)
         needed = self.params.reset_after_rejections
         if count >= needed:
             self._initialise(t_s, x, y, velocity, pos_var, vel_var)
@@ -303,11 +298,11 @@ class OwnShipFilter:
         limit = self.params.max_dead_reckoning_s
         problems: list[str] = []
         position_age = max(0.0, now_s - self._pos.t_s)
-        x, cov = self._pos.predicted(self._pos.t_s + min(position_age, limit))
+        state = self._pos.prediction(self._pos.t_s + min(position_age, limit))
         if position_age > limit:
             problems.append(f"position stale: last fix {position_age:.1f} s ago "
                             f"(limit {limit:g} s)")
-        vx, vy = float(x[IVX]), float(x[IVY])
+        vx, vy = state.vx_mps, state.vy_mps
         course = math.atan2(vy, vx)
         if self._heading is None:
             heading, yaw_rate, heading_age = course, 0.0, math.inf
@@ -326,15 +321,15 @@ class OwnShipFilter:
                             f"{now_s - self._no_fix_since_s:.1f} s")
         return OwnShipEstimate(
             t_s=now_s,
-            x_m=float(x[IX]),
-            y_m=float(x[IY]),
+            x_m=state.x_m,
+            y_m=state.y_m,
             vx_mps=vx,
             vy_mps=vy,
             speed_mps=math.hypot(vx, vy),
             course_enu_rad=course,
             heading_enu_rad=heading,
             yaw_rate_radps=yaw_rate,
-            pos_std_m=position_std_m(cov),
+            pos_std_m=state.pos_std_m,
             position_age_s=position_age,
             heading_age_s=heading_age,
             valid=not problems,

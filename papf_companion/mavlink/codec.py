@@ -23,6 +23,14 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 COMPANION_SYSTEM_ID = 1
 COMPANION_COMPONENT_ID = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
 
+_MARKER_V1 = mavlink.PROTOCOL_MARKER_V1
+_MARKER_V2 = mavlink.PROTOCOL_MARKER_V2
+_IFLAG_SIGNED = mavlink.MAVLINK_IFLAG_SIGNED
+_FRAME_V1 = mavlink.HEADER_LEN_V1 + 2
+"""Bytes of a MAVLink 1 frame besides its payload (header and checksum)."""
+_FRAME_V2 = mavlink.HEADER_LEN_V2 + 2
+_SIGNATURE = mavlink.MAVLINK_SIGNATURE_BLOCK_LEN
+
 _BAD_REASONS = (
     ("crc", "bad_crc"),
     ("length", "bad_length"),
@@ -67,6 +75,10 @@ class MavCodec:
         out: list[Any] = []
         mav = self._mav
         chunk: bytes = bytes(data)
+        if mav.buf_index == len(mav.buf):
+            chunk = self._whole_frames(chunk, out)
+            if not chunk:
+                return out
         while True:
             start = mav.buf_index
             try:
@@ -100,6 +112,50 @@ class MavCodec:
                 continue
             self.counters["received"] += 1
             out.append(msg)
+
+    def _whole_frames(self, chunk: bytes, out: list[Any]) -> bytes:
+        """Decode the well-formed frames at the head of ``chunk``; the bytes left over.
+
+        The common case, a read that brings whole frames and nothing else, goes straight to
+        pymavlink's ``decode``, which is what its byte parser ends in: the same messages
+        without the parser's buffer copies and per-call bookkeeping (about 4 us of the 13 a
+        frame costs). Anything else (junk, a partial or bad frame, an error) stops the scan
+        there and the rest goes through the byte parser as before, so the result is the same
+        either way.
+        """
+        mav = self._mav
+        buf = bytearray(chunk)
+        n = len(buf)
+        i = 0
+        received = 0
+        while i + 3 <= n:
+            magic = buf[i]
+            if magic == _MARKER_V2:
+                flags = buf[i + 2]
+                if flags & ~_IFLAG_SIGNED:
+                    break
+                size = buf[i + 1] + _FRAME_V2 + (_SIGNATURE if flags else 0)
+            elif magic == _MARKER_V1:
+                size = buf[i + 1] + _FRAME_V1
+            else:
+                break
+            if i + size > n:
+                break
+            try:
+                msg = mav.decode(buf[i:i + size])
+            except Exception:
+                break  # the byte parser will say what is wrong with it
+            i += size
+            if msg.get_type().startswith("UNKNOWN_"):
+                self.counters["unknown_id"] += 1
+                continue
+            received += 1
+            out.append(msg)
+        if i:
+            mav.total_bytes_received += i
+            mav.total_packets_received += received
+            self.counters["received"] += received
+        return chunk[i:] if i < n else b""
 
     def _reset(self) -> None:
         mav = self._mav

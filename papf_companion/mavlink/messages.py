@@ -13,7 +13,6 @@ import math
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
-from pymavlink.quaternion import QuaternionBase
 
 from papf_companion.planning.angles import wrap_pi
 
@@ -88,6 +87,18 @@ def _time_boot_ms(value: int) -> int:
 def enu_to_compass_rad(heading_enu_rad: float) -> float:
     """ENU heading (0 = east, counter-clockwise) -> compass/NED yaw (0 = north, clockwise)."""
     return wrap_pi(math.pi / 2.0 - _finite("heading_enu_rad", heading_enu_rad))
+
+
+def yaw_quaternion(yaw_rad: float) -> list[float]:
+    """[w, x, y, z] of a level attitude at a NED yaw: pymavlink's `QuaternionBase([0, 0,
+    yaw]).q`, its Euler formula with roll = pitch = 0 written out (the same floats, signed
+    zeros included), without the numpy arrays it builds for each call."""
+    c_roll, s_roll, c_pitch, s_pitch = 1.0, 0.0, 1.0, 0.0
+    c_yaw, s_yaw = math.cos(yaw_rad / 2), math.sin(yaw_rad / 2)
+    return [c_roll * c_pitch * c_yaw + s_roll * s_pitch * s_yaw,
+            s_roll * c_pitch * c_yaw - c_roll * s_pitch * s_yaw,
+            c_roll * s_pitch * c_yaw + s_roll * c_pitch * s_yaw,
+            c_roll * c_pitch * s_yaw - s_roll * s_pitch * c_yaw]
 
 
 def compass_to_enu_rad(heading_compass_rad: float) -> float:
@@ -201,7 +212,7 @@ def attitude_target_heading(target_system: int, target_component: int, heading_e
         raise ValueError(f"wp_speed_mps must be > 0 (the vehicle's WP_SPEED), got "
                          f"{wp_speed_mps!r}")
     thrust = min(max(speed / wp_speed, 0.0), 1.0)
-    q = [float(v) for v in QuaternionBase([0.0, 0.0, yaw]).q]
+    q = yaw_quaternion(yaw)
     return mavlink.MAVLink_set_attitude_target_message(
         _time_boot_ms(time_boot_ms), _uint8("target_system", target_system),
         _uint8("target_component", target_component), ATTITUDE_HEADING_THRUST_MASK, q,
@@ -248,3 +259,9 @@ def mission_ack(target_system: int, target_component: int,
     return mavlink.MAVLink_mission_ack_message(
         _uint8("target_system", target_system), _uint8("target_component", target_component),
         result, mission_type)
+
+
+def timesync(tc1_ns: int, ts1_ns: int) -> Any:
+    """TIMESYNC: a request has tc1 = 0 and ts1 = the sender's time; the answer carries the
+    answerer's time as tc1 and the request's ts1 unchanged (the MAVLink timesync protocol)."""
+    return mavlink.MAVLink_timesync_message(int(tc1_ns), int(ts1_ns))

@@ -32,7 +32,9 @@ class TlogWriter:
                              f"{wall_time_s!r}")
         if not raw:
             return
-        self._file.write(_STAMP.pack(round(wall_time_s * 1e6)) + bytes(raw))
+        write = self._file.write  # buffered: two writes cost less than joining the record
+        write(_STAMP.pack(round(wall_time_s * 1e6)))
+        write(raw)
         self.records += 1
 
     def flush(self) -> None:

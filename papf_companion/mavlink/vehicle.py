@@ -302,13 +302,17 @@ class VehicleLink:
             if silence > self.link_timeout_s:
                 self.connected = False
                 events.append(LinkLost(silence))
-        command_events, resends = self._command_retries(now_s)
-        events += command_events
-        out += resends
-        param_events, requests = self._param_requests(now_s, list(self._params))
-        events += param_events
-        out += requests
-        events += self._stale_chunks(now_s)
+        # Nothing pending is the usual case, and a tick comes with every lockstep frame.
+        if self._commands:
+            command_events, resends = self._command_retries(now_s)
+            events += command_events
+            out += resends
+        if self._params:
+            param_events, requests = self._param_requests(now_s, list(self._params))
+            events += param_events
+            out += requests
+        if self._chunks:
+            events += self._stale_chunks(now_s)
         return events, out
 
     def _command_retries(self, now_s: float) -> tuple[list[Event], list[Any]]:

@@ -235,6 +235,17 @@ def footprint_corners(
     per-step geometry cheap and err on the safe side. Unknown orientation: a square whose
     inscribed circle holds the hull at any orientation, grown by the margin.
     """
+    return np.array(
+        _corner_points(x_m, y_m, orientation_enu_rad, length_m, beam_m, margin_m))
+
+
+_Corners = tuple[tuple[float, float], tuple[float, float], tuple[float, float],
+                 tuple[float, float]]
+
+
+def _corner_points(x_m: float, y_m: float, orientation_enu_rad: float | None, length_m: float,
+                   beam_m: float, margin_m: float) -> _Corners:
+    """`footprint_corners` as plain tuples: the cycle puts every contact's in one array."""
     if orientation_enu_rad is None:
         half_l = half_b = 0.5 * math.hypot(length_m, beam_m) + margin_m
         c, s = 1.0, 0.0
@@ -243,13 +254,11 @@ def footprint_corners(
         c, s = math.cos(orientation_enu_rad), math.sin(orientation_enu_rad)
     ax, ay = half_l * c, half_l * s  # along the hull
     bx, by = -half_b * s, half_b * c  # toward its port side
-    return np.array(
-        [
-            (x_m - ax - bx, y_m - ay - by),
-            (x_m + ax - bx, y_m + ay - by),
-            (x_m + ax + bx, y_m + ay + by),
-            (x_m - ax + bx, y_m - ay + by),
-        ]
+    return (
+        (x_m - ax - bx, y_m - ay - by),
+        (x_m + ax - bx, y_m + ay - by),
+        (x_m + ax + bx, y_m + ay + by),
+        (x_m - ax + bx, y_m - ay + by),
     )
 
 
@@ -257,9 +266,12 @@ def keep_out_polygons(corners: np.ndarray, extensions_xy_m: np.ndarray) -> list[
     """Each footprint swept along its extension vector: the convex hull of it and its copy.
 
     `corners` (N, 4, 2), `extensions_xy_m` (N, 2); one vectorised shapely call for all N.
+    Each footprint's eight points go in as one line string: GEOS takes the hull of the same
+    coordinates in the same order as from a multipoint (the same polygon, vertex for vertex),
+    and one geometry per footprint is half the cost of building eight points.
     """
     swept = np.concatenate((corners, corners + extensions_xy_m[:, None, :]), axis=1)
-    return list(shapely.convex_hull(shapely.multipoints(swept)))
+    return list(shapely.convex_hull(shapely.linestrings(swept)))
 
 
 def keep_out_direction(side: PassSide, own_heading_enu_rad: float) -> float | None:
@@ -414,9 +426,9 @@ def _row(
 def _footprints(rows: list[_Row], margin_m: float) -> ObstacleSet:
     if not rows:
         return _EMPTY
-    corners = np.stack(
+    corners = np.array(
         [
-            footprint_corners(
+            _corner_points(
                 r.contact.x_m,
                 r.contact.y_m,
                 r.orientation_enu_rad,
@@ -428,31 +440,33 @@ def _footprints(rows: list[_Row], margin_m: float) -> ObstacleSet:
         ]
     )
     polygons = list(shapely.polygons(corners))
-    return ObstacleSet(polygons, [r.contact.contact_id for r in rows])
+    return ObstacleSet.from_valid(polygons, [r.contact.contact_id for r in rows], corners)
 
 
 def _predicted(rows: list[_Row], params: MovingParams) -> ObstacleSet:
     """The footprints at min(TCPA, horizon), extended on the side we must not pass."""
     if not rows:
         return _EMPTY
-    corners = np.empty((len(rows), 4, 2))
-    extensions = np.zeros((len(rows), 2))
-    for k, row in enumerate(rows):
+    points: list[_Corners] = []
+    extensions: list[tuple[float, float]] = []
+    for row in rows:
         c = row.contact
         t_s = min(row.tcpa_s, params.horizon_s)
-        corners[k] = footprint_corners(
+        points.append(_corner_points(
             c.x_m + c.vx_mps * t_s,
             c.y_m + c.vy_mps * t_s,
             row.orientation_enu_rad,
             c.length_m,
             c.beam_m,
             params.safety_margin_m,
-        )
+        ))
         if row.decision is not None:
             ux, uy = extension_direction(row.decision, row.orientation_enu_rad)
-            extensions[k] = (ux * params.keep_out_m, uy * params.keep_out_m)
-    polygons = keep_out_polygons(corners, extensions)
-    return ObstacleSet(polygons, [r.contact.contact_id for r in rows])
+            extensions.append((ux * params.keep_out_m, uy * params.keep_out_m))
+        else:
+            extensions.append((0.0, 0.0))
+    polygons = keep_out_polygons(np.array(points), np.array(extensions))
+    return ObstacleSet.from_valid(polygons, [r.contact.contact_id for r in rows])
 
 
 def _encounter(row: _Row, active: bool) -> Encounter:

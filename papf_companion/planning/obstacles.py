@@ -25,6 +25,22 @@ _WITHIN_MEMO_SIZE = 64
 _UNKNOWN = object()  # memo miss marker (None is a valid answer)
 
 
+_last_point: list[tuple[float, float, shapely.Point]] = []
+
+
+def _point(x_m: float, y_m: float) -> shapely.Point:
+    """A shapely point at (x_m, y_m), the last one kept: a planner step queries its static,
+    moving and predicted sets from the same position, and a point costs more to build than
+    to look up. (Geometries are immutable, so sharing one changes nothing; a zero coordinate
+    is never looked up, as 0.0 == -0.0.)"""
+    last = _last_point[-1] if _last_point else None
+    if last is not None and last[0] == x_m and last[1] == y_m and x_m != 0.0 and y_m != 0.0:
+        return last[2]
+    point = shapely.points((x_m, y_m))
+    _last_point[:] = [(x_m, y_m, point)]
+    return point
+
+
 def circle_polygon(x_m: float, y_m: float, radius_m: float, vertices: int = 64) -> Polygon:
     """A circle as a regular polygon; `vertices` must be a multiple of 4 (shapely quad_segs)."""
     if not radius_m > 0.0 or not math.isfinite(radius_m):
@@ -55,8 +71,8 @@ class ObstacleSet:
         for name, poly in zip(names, polys, strict=True):
             if not isinstance(poly, Polygon):
                 raise ValueError(f"obstacle {name!r} must be a non-empty polygon")
-        # The checks and the ring extraction are vectorised: a service builds the moving
-        # contacts' sets anew every cycle, so per-polygon Python calls would dominate.
+        # The checks and the ring extraction are vectorised: one shapely call for all the
+        # polygons, not one per polygon.
         geoms = np.array(polys, dtype=object)
         if len(polys):
             empty = shapely.is_empty(geoms)
@@ -73,30 +89,70 @@ class ObstacleSet:
                 )
         # Holes are filled: a lagoon is part of its island (a boat in it is inside the island),
         # so the outline is the exterior ring alone and the tangents and clearances agree.
-        rings_g = shapely.get_exterior_ring(geoms) if len(polys) else np.zeros(0, dtype=object)
         if len(polys):
             holed = shapely.get_num_interior_rings(geoms) > 0
             if holed.any():
                 for i in np.flatnonzero(holed):
                     polys[i] = Polygon(polys[i].exterior)
                 geoms = np.array(polys, dtype=object)
-        self.names: tuple[str, ...] = tuple(names)
+        self._index(polys, geoms, tuple(names))
+        shapely.prepare(self._geoms)
+
+    @classmethod
+    def from_valid(cls, polygons: Sequence[Polygon], names: Sequence[str],
+                   corners: np.ndarray | None = None) -> ObstacleSet:
+        """A set of polygons that are valid and without holes by construction.
+
+        For the moving-obstacle footprints, which the planner's caller builds anew every cycle
+        from a few corners: the checks and the preparation (worth it for outlines queried at
+        every step) would cost more than the one or two queries such a set ever gets.
+        `corners` (N, K, 2), when given, are the polygons' exterior rings without the closing
+        point (the array they were built from), so the vertices need not be read back. The
+        queries answer exactly as on a set built by the checking constructor.
+        """
+        polys = list(polygons)
+        if len(names) != len(polys):
+            raise ValueError("names and polygons differ in length")
+        self = cls.__new__(cls)
+        self._index(polys, np.array(polys, dtype=object), tuple(names), corners)
+        return self
+
+    def _index(self, polys: list[Polygon], geoms: np.ndarray, names: tuple[str, ...],
+               corners: np.ndarray | None = None) -> None:
+        """The vertex arrays the queries read, from polygons already checked."""
+        rings_g = shapely.get_exterior_ring(geoms) if len(polys) else np.zeros(0, dtype=object)
+        self.names: tuple[str, ...] = names
         self.polygons: tuple[Polygon, ...] = tuple(polys)
         self._geoms = geoms
         self._rings = rings_g
-        shapely.prepare(self._geoms)
+        # Memo of `first_within`, keyed by (x, y, distance). The answer depends only on the
+        # (immutable) outlines and the key, so caching it keeps every query a pure function;
+        # a planner asks the same question about its goal at every step of a leg.
+        self._within_memo: dict[tuple[float, float, float], int | None] = {}
+        if corners is not None and len(polys):
+            n, k = corners.shape[0], corners.shape[1]
+            if n != len(polys) or corners.shape[2:] != (2,):
+                raise ValueError(f"corners must be ({len(polys)}, K, 2), got {corners.shape}")
+            self._vertices = corners.reshape(n * k, 2)
+            self._counts = np.full(n, k, dtype=np.intp)
+            self._starts = np.arange(0, n * k, k, dtype=np.intp)
+            nxt = np.arange(1, n * k + 1)
+            nxt[k - 1::k] -= k  # each ring's last vertex closes onto its first
+            self._next = nxt
+            self._vx = np.ascontiguousarray(self._vertices[:, 0])
+            self._vy = np.ascontiguousarray(self._vertices[:, 1])
+            return
         if len(polys):
             coords, ring_of = shapely.get_coordinates(rings_g, return_index=True)
             closed = np.bincount(ring_of, minlength=len(polys))  # points incl. the closing one
-            first = np.concatenate(([0], np.cumsum(closed)[:-1]))
             keep = np.ones(len(coords), dtype=bool)
-            keep[first + closed - 1] = False  # drop each ring's repeated first point
+            keep[np.cumsum(closed) - 1] = False  # drop each ring's repeated first point
             self._vertices = coords[keep]
             counts = (closed - 1).astype(np.intp)
         else:
             self._vertices = np.zeros((0, 2))
             counts = np.zeros(0, dtype=np.intp)
-        self._starts = np.concatenate(([0], np.cumsum(counts)[:-1])).astype(np.intp)
+        self._starts = (np.cumsum(counts) - counts).astype(np.intp)
         self._counts = counts
         # Index of the next vertex around each ring, for the closing edge of the winding sum.
         idx = np.arange(len(self._vertices))
@@ -108,10 +164,6 @@ class ObstacleSet:
         # Contiguous vertex columns: the per-step bearing arithmetic reads them directly.
         self._vx = np.ascontiguousarray(self._vertices[:, 0])
         self._vy = np.ascontiguousarray(self._vertices[:, 1])
-        # Memo of `first_within`, keyed by (x, y, distance). The answer depends only on the
-        # (immutable) outlines and the key, so caching it keeps every query a pure function;
-        # a planner asks the same question about its goal at every step of a leg.
-        self._within_memo: dict[tuple[float, float, float], int | None] = {}
 
     @classmethod
     def from_geometries(
@@ -174,7 +226,7 @@ class ObstacleSet:
         if not len(self):
             empty = np.zeros(0)
             return np.zeros((0, 2)), empty, empty.astype(bool), empty, empty
-        lines = shapely.shortest_line(self._rings, shapely.points((x_m, y_m)))
+        lines = shapely.shortest_line(self._rings, _point(x_m, y_m))
         closest = shapely.get_coordinates(lines)[0::2]
         delta = closest - (x_m, y_m)
         clearance = np.hypot(delta[:, 0], delta[:, 1])

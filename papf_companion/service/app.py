@@ -49,6 +49,8 @@ from papf_companion.planning.moving import MovingContact, MovingParams, moving_o
 from papf_companion.service.clock import VehicleClock
 from papf_companion.service.config import ServiceConfig, chart_obstacles, waypoint_local
 from papf_companion.service.eventlog import EventLog
+from papf_companion.service.keepup import Behind, KeepUp
+from papf_companion.service.records import plan_record
 
 # MAVLink message ids the service asks for (ardupilotmega dialect).
 MSG_GLOBAL_POSITION_INT = 33
@@ -68,6 +70,16 @@ STREAM_OF_MESSAGE = {
 PARAMS_NEEDED = ("WP_SPEED", "GUID_TIMEOUT")
 CYCLE_GATE = 0.8
 """A position report starts a cycle once this fraction of a period has passed."""
+EXIT_LINGER_S = 2.0
+"""Vehicle seconds the service stays on the link after deciding to stop, so a HOLD it asked
+for takes effect while it still watches (in lockstep: the simulator runs that long more)."""
+LOCKSTEP_MISSING_S = 2.0
+"""Lockstep: vehicle seconds of telemetry without a TIMESYNC request before the service says
+the vehicle is not in lockstep and runs its timers on the telemetry instead."""
+DEFAULT_GUID_TIMEOUT_S = 3.0
+"""ArduRover's GUID_TIMEOUT default, used until the vehicle has told us its own."""
+BEHIND_EVENTS_LOGGED = 20
+"""`behind` events logged one by one; after that every 100th (all are counted)."""
 
 
 @dataclass
@@ -113,7 +125,21 @@ class CompanionService:
                                 link_timeout_s=conn.link_timeout_s,
                                 command_timeout_s=conn.command_timeout_s,
                                 command_retries=conn.command_retries)
-        self.clock = VehicleClock(cfg.clock.time_scale)
+        self.clock = VehicleClock(cfg.clock.time_scale, lockstep=cfg.clock.lockstep,
+                                  silence_grace_s=cfg.clock.silence_grace_s)
+        k = cfg.keepup
+        self.keepup = KeepUp(k.max_telemetry_age_s, k.max_target_interval_s,
+                             k.failsafe_gap_fraction)
+        self._behind_count = 0
+        self._position_lag_s = 0.0
+        self._release_at_s: float | None = None
+        self._planner_cpu_s = 0.0
+        self._last_timesync_s: float | None = None
+        self._lockstep_warned = False
+        self._batching = False
+        self._cycle_pending = False
+        self._cpu_start_s = time.process_time()
+        """Lockstep: past this vehicle time the service stops answering (it is leaving)."""
         log_dir = log_dir if log_dir is not None else cfg.logs.dir
         self.log_dir = log_dir
         self.tlog = TlogWriter(log_dir / "companion.tlog") if (log_dir and cfg.logs.tlog) else None
@@ -231,6 +257,7 @@ class CompanionService:
                     engagement=self.cfg.guidance.engagement, command=self.cfg.guidance.command,
                     rate_hz=self.cfg.guidance.rate_hz, time_scale=self.cfg.clock.time_scale)
         self._log_chart()
+        self._cpu_start_s = time.process_time()
         io_task = asyncio.create_task(self._io_loop(stop))
         timer_task = asyncio.create_task(self._timer_loop(stop))
         stop_task = asyncio.create_task(stop.wait())
@@ -259,6 +286,9 @@ class CompanionService:
             self.transport = transport
             self._connect_errors = 0
             self._event("transport", state="open", peer=transport.peer)
+            if self.cfg.clock.lockstep:
+                # join the simulator's lockstep: a TIMESYNC request (see docs/sitl_boat.md)
+                self._send(mm.timesync(0, round(self.now_s() * 1e9)))
             try:
                 while True:
                     data = await transport.recv()
@@ -280,21 +310,50 @@ class CompanionService:
                   f"retrying)", file=sys.stderr, flush=True)
 
     async def _timer_loop(self, stop: asyncio.Event) -> None:
+        """The clock's own work. In lockstep the vehicle's TIMESYNC requests drive it (so it
+        runs at the same vehicle times whatever the load); the timer only takes over when
+        the link has gone silent for the clock's grace."""
+        lockstep = self.cfg.clock.lockstep
         while not stop.is_set():
             await asyncio.sleep(self.clock.wall_interval_s(self._period_s / 2))
-            self.tick()
+            if not lockstep or self.clock.silent(self.wall()):
+                self.tick()
 
     # --- inputs ---------------------------------------------------------------------------
     def on_bytes(self, data: bytes) -> None:
-        """Feed received bytes; runs a guidance cycle when a position report completes one."""
+        """Feed received bytes; a position report in them runs one guidance cycle, after all
+        of them are handled.
+
+        A machine that fell behind reads a backlog in one go: it then plans once, on the
+        newest position and heading and on the vehicle's newest time (so the gap since the
+        last target is measured as the vehicle lived it), instead of once per stale report.
+        In lockstep the cycle waits for the TIMESYNC request that ends the simulator's
+        frame, so how TCP happens to cut the bytes never changes what is decided.
+        """
         stamp = time.time()
-        for msg in self.codec.feed(data):
-            if self.tlog is not None:
-                self.tlog.write(msg.get_msgbuf(), stamp)
-            try:
-                self.on_message(msg)
-            except Exception as exc:  # a message we cannot handle must not end the service
-                self._fault(f"handling {msg.get_type()}", exc)
+        self._batching = True
+        try:
+            for msg in self.codec.feed(data):
+                if self.tlog is not None:
+                    self.tlog.write(msg.get_msgbuf(), stamp)
+                try:
+                    self.on_message(msg)
+                except Exception as exc:  # a message we cannot handle must not end the service
+                    self._fault(f"handling {msg.get_type()}", exc)
+        finally:
+            self._batching = False
+        if not self._timesync_driven:
+            self._run_pending_cycle()
+
+    @property
+    def _timesync_driven(self) -> bool:
+        """Lockstep with a vehicle that ends its frames with TIMESYNC requests."""
+        return self.cfg.clock.lockstep and not self._lockstep_warned
+
+    def _run_pending_cycle(self) -> None:
+        if self._cycle_pending:
+            self._cycle_pending = False
+            self._guarded_cycle(self.now_s())
 
     def _fault(self, where: str, exc: BaseException) -> None:
         """An unexpected error: log it, stop steering and hold (the safe state), go on."""
@@ -315,6 +374,10 @@ class CompanionService:
         boot_ms = getattr(msg, "time_boot_ms", None)
         from_vehicle = (self.link.target_system in (None, src_sys)
                         and self.link.target_component in (None, src_comp))
+        if kind == "TIMESYNC":
+            if from_vehicle:
+                self._timesync(msg)
+            return
         if boot_ms is not None and from_vehicle and self.link.target_system is not None:
             step = self.clock.observe(int(boot_ms), self.wall())  # VehicleLink reports reboots
             if step:
@@ -324,16 +387,22 @@ class CompanionService:
             self._on_link_event(event, now)
         if not from_vehicle or self.link.target_system is None:
             return
+        if boot_ms is not None and self.cfg.clock.lockstep:
+            self._lockstep_fallback(now)
         if self.mission is not None and not self.mission.done and not self.mission.failed:
             self._send_all(self.mission.on_message(msg, now))
             self._check_mission(now)
         if kind == "GLOBAL_POSITION_INT":
+            self._position_lag_s = self.clock.last_lag_s
             self._position(decode_global_position(msg), self._sample_time(msg),
                            "GLOBAL_POSITION_INT")
             # One cycle per period even if the stream runs faster (a ground station on the
             # same link may raise it): the planner's dt_s is the period.
             if now - self._last_cycle_s >= CYCLE_GATE * self._period_s:
-                self._guarded_cycle(now)
+                if self._batching:
+                    self._cycle_pending = True
+                else:
+                    self._guarded_cycle(now)
         elif kind == "GPS_RAW_INT":
             t = self._sample_time(msg)
             quality = decode_gps_quality(msg)
@@ -348,6 +417,54 @@ class CompanionService:
             self._ais(msg, self._sample_time(msg))
         elif kind == "HOME_POSITION":
             self._origin_from(msg.latitude / 1e7, msg.longitude / 1e7, "HOME_POSITION")
+
+    def _timesync(self, msg: Any) -> None:
+        """Answer the vehicle's TIMESYNC requests (tc1 = our vehicle-time clock in ns).
+
+        In lockstep each request ends what the simulator sent in one go, and its ts1 is the
+        vehicle's boot time in ns: the clock takes it, the timers run at that time (so what
+        they send is part of this answer), and the answer goes out last, after everything
+        the service had to say. Leaving, the service stops answering at a vehicle time fixed
+        when it decided to leave, so the simulator stops at the same frame in every run.
+        """
+        if int(msg.tc1) != 0:
+            return  # the answer to a request of ours
+        ts1 = int(msg.ts1)
+        if self.cfg.clock.lockstep:
+            if ts1 >= 0:
+                step = self.clock.observe(ts1 // 1_000_000, self.wall())
+                if step:
+                    self._rebase(step)
+            now = self.now_s()
+            self._last_timesync_s = now
+            if self._release_at_s is not None and now >= self._release_at_s:
+                self._cycle_pending = False
+                return
+            self._run_pending_cycle()
+            try:
+                self.tick()
+            except Exception as exc:  # the answer must still go, or the simulator waits
+                self._fault("running the timers", exc)
+        # tc1 0 would read as another request: at vehicle time 0 the answer says 1 ns
+        self._send(mm.timesync(max(1, round(self.now_s() * 1e9)), ts1))
+
+    def _lockstep_fallback(self, now: float) -> None:
+        """`clock.lockstep` is set but the vehicle sends no TIMESYNC requests (it is not a
+        simulator in lockstep): say so once, and let its messages drive the timers."""
+        last = self._last_timesync_s
+        if last is None:
+            self._last_timesync_s = now
+            return
+        if now - last <= LOCKSTEP_MISSING_S:
+            return
+        if not self._lockstep_warned:
+            self._lockstep_warned = True
+            text = (f"clock.lockstep is set but the vehicle sent no TIMESYNC request for "
+                    f"{LOCKSTEP_MISSING_S:g} s: not a simulator in --lockstep? Set "
+                    f"clock.lockstep: false for a real vehicle")
+            self._event("warning", text=text)
+            print(f"papf-companion: warning: {text}", file=sys.stderr, flush=True)
+        self.tick()
 
     def _rebase(self, step_s: float) -> None:
         """The vehicle clock stepped (first sync, a pause, a reboot): move our timers along.
@@ -616,9 +733,12 @@ class CompanionService:
                 self._event("contact_lost", mmsi=mmsi)
         if est is not None:
             st.x_m, st.y_m, st.speed_mps = est.x_m, est.y_m, est.speed_mps
+        sent_before = self.keepup.targets_sent
         try:
             self._decide_and_steer(now, est)
         finally:
+            if self.keepup.targets_sent == sent_before:
+                self.keepup.steering_stopped()
             # Logging waits until the target has gone: it is not on the latency path.
             for kind, fields in self._deferred:
                 self.events.write(now, kind, **fields)
@@ -653,12 +773,15 @@ class CompanionService:
             self._safety(now, cause if (in_guided and st.armed) else "", ours)
             self._ref_heading_enu_rad = None
             return
+        if not cause:
+            cause = self.keepup.gap_cause(now, self._guid_timeout_s())
         if cause:
             st.engaged = False
             self._safety(now, cause, ours)
             self._ref_heading_enu_rad = None
             return
         assert est is not None
+        self._behind(self.keepup.cycle(max(est.position_age_s, self._position_lag_s)), now)
         out = self._plan(est, goal, now)
         st.planner_status = out.status.value
         if out.status is Status.REACHED:
@@ -673,6 +796,23 @@ class CompanionService:
         st.engaged = True
         self._has_steered = True
         self._command(out.heading_enu_rad, out.speed_mps)
+
+    def _guid_timeout_s(self) -> float:
+        value = self.link.params.get("GUID_TIMEOUT")
+        if value is None or not math.isfinite(value) or value <= 0:
+            return DEFAULT_GUID_TIMEOUT_S
+        return float(value)
+
+    def _behind(self, behind: Behind | None, now: float) -> None:
+        """Log a keep-up figure past its limit (the first ones, then every 100th)."""
+        if behind is None:
+            return
+        self._behind_count += 1
+        n = self._behind_count
+        if n <= BEHIND_EVENTS_LOGGED or n % 100 == 0:
+            self._deferred.append(("behind", dict(
+                what=behind.what, value_s=round(behind.value_s, 3),
+                limit_s=behind.limit_s, count=n)))
 
     def _log_estimate(self, now: float, est: Any) -> None:
         if est is None or now - self._last_estimate_log_s < self.cfg.logs.estimate_every_s:
@@ -705,34 +845,22 @@ class CompanionService:
             own, (est.vx_mps, est.vy_mps), contacts, self.moving_params, self.encounters)
         inputs = PlannerInputs(own, goal, self.static, moving=picture.current,
                                predicted=picture.predicted)
+        cpu0 = time.process_time()
         out, memory = plan(inputs, self.cfg.planner, self.memory)
         if out.status is Status.INSIDE_OBSTACLE and self.cfg.chart.margin_m > 0:
             # Inside the planning margin but outside the outline itself: steer out on the
             # true outlines (their field is steep this close) rather than stop and drift.
             raw = replace(inputs, obstacles=self.static_raw)
             out_raw, memory_raw = plan(raw, self.cfg.planner, self.memory)
+            self._planner_cpu_s += time.process_time() - cpu0
+            cpu0 = time.process_time()
             if out_raw.status is not Status.INSIDE_OBSTACLE:
                 out, memory = out_raw, memory_raw
+        self._planner_cpu_s += time.process_time() - cpu0
         self.memory = memory
         self._ref_heading_enu_rad = out.heading_enu_rad
         self._ref_speed_mps = out.speed_mps
-        f = out.forces
-        self._deferred.append((
-            "plan", dict(status=out.status.value, reason=out.reason,
-            heading_deg=round(math.degrees(out.heading_enu_rad), 2),
-            speed_mps=round(out.speed_mps, 3),
-            heading_ideal_deg=round(math.degrees(out.heading_ideal_enu_rad), 2),
-            heading_desired_deg=round(math.degrees(out.heading_desired_enu_rad), 2),
-            goal_distance_m=round(out.goal_distance_m, 2),
-            min_clearance_m=round(out.min_clearance_m, 2), nearest=out.nearest_obstacle,
-            x_m=round(est.x_m, 2), y_m=round(est.y_m, 2),
-            forces={k: [round(v[0], 4), round(v[1], 4)]
-                    for k, v in vars(f).items() if isinstance(v, tuple)},
-            encounters=[{"id": e.contact_id, "situation": str(e.situation), "role": str(e.role),
-                         "pass_side": str(e.pass_side), "cpa_m": round(e.cpa_m, 1),
-                         "tcpa_s": round(e.tcpa_s, 1), "active": e.active}
-                        for e in picture.encounters],
-        )))
+        self._deferred.append(("plan", plan_record(out, est.x_m, est.y_m, picture.encounters)))
         return out
 
     def _wp_speed(self) -> float | None:
@@ -754,12 +882,14 @@ class CompanionService:
         wp_speed = self._wp_speed()
         assert wp_speed is not None
         speed = min(speed_mps, wp_speed)
-        boot_ms = int(self.now_s() * 1000) & 0xFFFFFFFF
+        now = self.now_s()
+        boot_ms = int(now * 1000) & 0xFFFFFFFF
         if self.cfg.guidance.command == "attitude":
             msg = mm.attitude_target_heading(ts, tc, heading_enu_rad, speed, wp_speed, boot_ms)
         else:
             msg = mm.position_target_velocity_yaw(ts, tc, heading_enu_rad, speed, boot_ms)
         self._send(msg)
+        self._behind(self.keepup.target_sent(now), now)
 
     def _goal_reached(self, now: float) -> None:
         assert self.goals is not None
@@ -778,7 +908,7 @@ class CompanionService:
             if self.cfg.guidance.at_last_goal == "hold":
                 self._request_hold(now, "last goal reached")
             if self.exit_when_done:
-                self._done.set()
+                self.finish(now, "goals done")
 
     def _safety(self, now: float, cause: str, in_guided: bool) -> None:
         verdict = self.safety.verdict(now, cause, self.status.link_up, in_guided)
@@ -822,21 +952,48 @@ class CompanionService:
             self.progress(self.status)
 
     # --- the end --------------------------------------------------------------------------
-    async def _shutdown(self) -> None:
-        """Stop commanding; request HOLD when configured and we were guiding; flush logs."""
+    def finish(self, now: float, reason: str) -> None:
+        """Leave in order from inside the message path (the goals are done, a limit is hit):
+        what is decided here happens at the same vehicle time in every run."""
+        self._begin_stop(now, reason)
+        self._done.set()
+
+    def _begin_stop(self, now: float, reason: str) -> bool:
+        """Stop commanding; request HOLD when configured and we were guiding. Returns whether
+        a HOLD was asked for. Only the first call acts."""
+        if self._stopping:
+            return False
         self._stopping = True
-        now = self.now_s()
         was_guiding = self.status.engaged or (self.link.mode_name == GUIDED and self.link.armed)
         self.status.engaged = False
+        self._release_at_s = now + EXIT_LINGER_S
+        self._event("stopping", reason=reason)
         if (self.cfg.guidance.on_exit == "hold" and was_guiding and self.transport is not None
                 and self.link.connected and not self.status.finished):
             self._request_hold(now, "service stopping")
+            return True
+        return False
+
+    async def _shutdown(self) -> None:
+        """Stop (see _begin_stop), give a HOLD a moment to take effect, log the figures."""
+        held = self._begin_stop(self.now_s(), "stop requested")
+        if self.cfg.clock.lockstep:
+            # The simulator runs on only as we answer: wait, in vehicle time, for the
+            # release time (TIMESYNC answers stop there), with a wall cap for a dead link.
+            deadline = self.wall() + self.cfg.clock.silence_grace_s + EXIT_LINGER_S
+            while (self.transport is not None and self._release_at_s is not None
+                   and self.now_s() < self._release_at_s and self.wall() < deadline):
+                await asyncio.sleep(0.005)
+        elif held:
             # give the HOLD a moment (vehicle time) to be acknowledged
-            deadline = self.wall() + max(0.2, self.clock.wall_interval_s(2.0))
+            deadline = self.wall() + max(0.2, self.clock.wall_interval_s(EXIT_LINGER_S))
             while self.wall() < deadline and self.link.mode_name != HOLD:
                 await asyncio.sleep(0.02)
                 _, msgs = self.link.tick(self.now_s())  # re-sends an unacknowledged HOLD
                 self._send_all(msgs)
+        self._event("keepup", cycles=self.status.cycles, **self.keepup.summary(),
+                    cpu_s=round(time.process_time() - self._cpu_start_s, 3),
+                    planner_cpu_s=round(self._planner_cpu_s, 3))
         self._event("stop", goals_reached=self.status.goals_reached,
                     failsafes=len(self.status.failsafe_events))
 

@@ -6,6 +6,13 @@ simulator at 20x speed-up exactly as it runs a boat in real time, the way ArduPi
 waits on simulated time. Between messages the clock runs on at `time_scale` vehicle seconds per
 wall second, so silence still ages the data and the safety layer sees it. Pure: the wall time
 is passed in.
+
+In *lockstep* (a simulator that advances only when the service has answered, see
+docs/sitl_boat.md) the clock does not run between messages at all: it is the newest vehicle
+time, so every decision is a function of what the vehicle said, never of how fast this machine
+is. Only when nothing has arrived for `silence_grace_s` of wall time (a dead link: the
+simulator then goes on at real time without us) does it run on, at one vehicle second per wall
+second from the newest vehicle time, so the link timeout and the stale-data checks still fire.
 """
 
 from __future__ import annotations
@@ -19,10 +26,17 @@ STEP_BACK_S = 0.5
 class VehicleClock:
     """Seconds since the vehicle booted, monotonic, extrapolated between messages."""
 
-    def __init__(self, time_scale: float = 1.0) -> None:
+    def __init__(self, time_scale: float = 1.0, *, lockstep: bool = False,
+                 silence_grace_s: float = 5.0) -> None:
         if not time_scale > 0:
             raise ValueError(f"time_scale must be > 0, got {time_scale!r}")
+        if not silence_grace_s > 0:
+            raise ValueError(f"silence_grace_s must be > 0, got {silence_grace_s!r}")
         self.time_scale = time_scale
+        self.lockstep = lockstep
+        self.silence_grace_s = silence_grace_s
+        self.last_lag_s = 0.0
+        """How far the newest message's stamp lay behind the running clock when it arrived."""
         self._anchor_vehicle_s: float | None = None
         self._anchor_wall_s = 0.0
         self._last_now_s = 0.0
@@ -48,6 +62,7 @@ class VehicleClock:
         vehicle_s = time_boot_ms / 1000.0
         before = self.now_s(wall_s)
         first = self._anchor_vehicle_s is None
+        self.last_lag_s = 0.0 if first else max(0.0, before - vehicle_s)
         newest = self._newest_s
         if newest is not None and vehicle_s < newest - REBOOT_JUMP_S:
             self.reboots += 1
@@ -64,8 +79,18 @@ class VehicleClock:
         if self._anchor_vehicle_s is None:
             if self._first_wall_s is None:
                 self._first_wall_s = wall_s
+            if self.lockstep:
+                return 0.0
             return (wall_s - self._first_wall_s) * self.time_scale
+        if self.lockstep:
+            return self._anchor_vehicle_s + max(0.0, wall_s - self._anchor_wall_s
+                                                - self.silence_grace_s)
         return self._anchor_vehicle_s + (wall_s - self._anchor_wall_s) * self.time_scale
+
+    def silent(self, wall_s: float) -> bool:
+        """Lockstep: nothing has arrived for the grace, and the clock runs on by itself."""
+        return (self.lockstep and self._anchor_vehicle_s is not None
+                and wall_s - self._anchor_wall_s > self.silence_grace_s)
 
     def now_s(self, wall_s: float) -> float:
         """Vehicle time now (before the first message: scaled wall time since the first call)."""
@@ -74,5 +99,5 @@ class VehicleClock:
         return now
 
     def wall_interval_s(self, vehicle_interval_s: float) -> float:
-        """The wall time a vehicle-time interval takes (for sleeping)."""
-        return vehicle_interval_s / self.time_scale
+        """The wall time a vehicle-time interval takes (for sleeping; lockstep: real time)."""
+        return vehicle_interval_s / (1.0 if self.lockstep else self.time_scale)

@@ -46,6 +46,26 @@ class ConnectionConfig:
 class ClockConfig:
     time_scale: float = 1.0
     """Vehicle seconds per wall second: 1 on a real boat, the simulator's speed-up otherwise."""
+    lockstep: bool = False
+    """A simulator in lockstep (sitl-boat --lockstep): join its TIMESYNC handshake and run on
+    vehicle time alone; never on a real vehicle."""
+    silence_grace_s: float = 5.0
+    """Lockstep: wall seconds of total silence before the clock runs on by itself. Longer than
+    the simulator's lockstep budget (3 s), so a simulator waiting for another, late client
+    never looks like a dead link."""
+
+
+@dataclass(frozen=True)
+class KeepUpConfig:
+    """When the service counts itself behind, on the vehicle's clock."""
+
+    max_telemetry_age_s: float = 0.5
+    """A cycle acting on a position older than this is late (a `behind` event)."""
+    max_target_interval_s: float = 1.0
+    """Targets further apart than this while steering are a gap (a `behind` event)."""
+    failsafe_gap_fraction: float = 0.5
+    """A gap of this fraction of GUID_TIMEOUT is a failsafe cause: the vehicle is about to
+    stop on its own, so the service stops steering and holds rather than race it."""
 
 
 @dataclass(frozen=True)
@@ -120,6 +140,7 @@ class LogsConfig:
 class ServiceConfig:
     connection: ConnectionConfig = field(default_factory=ConnectionConfig)
     clock: ClockConfig = field(default_factory=ClockConfig)
+    keepup: KeepUpConfig = field(default_factory=KeepUpConfig)
     telemetry: TelemetryConfig = field(default_factory=TelemetryConfig)
     guidance: GuidanceConfig = field(default_factory=GuidanceConfig)
     goals: GoalsConfig = field(default_factory=GoalsConfig)
@@ -185,8 +206,32 @@ def _check_url(sec: Section, key: str, url: str) -> None:
 def _clock(sec: Section | None) -> ClockConfig:
     if sec is None:
         return ClockConfig()
-    out = ClockConfig(sec.number("time_scale", 1.0, min_value=0.0, min_exclusive=True,
-                                 max_value=1000.0))
+    d = ClockConfig()
+    out = ClockConfig(
+        sec.number("time_scale", d.time_scale, min_value=0.0, min_exclusive=True,
+                   max_value=1000.0),
+        lockstep=sec.boolean("lockstep", d.lockstep),
+        silence_grace_s=sec.number("silence_grace_s", d.silence_grace_s, min_value=0.1,
+                                   max_value=60.0),
+    )
+    sec.done()
+    return out
+
+
+def _keepup(sec: Section | None, period_s: float) -> KeepUpConfig:
+    """The keep-up limits; the default target interval is at least two guidance periods."""
+    d = KeepUpConfig()
+    interval_s = max(d.max_target_interval_s, 2.0 * period_s)
+    if sec is None:
+        return dataclasses.replace(d, max_target_interval_s=interval_s)
+    out = KeepUpConfig(
+        max_telemetry_age_s=sec.number("max_telemetry_age_s", d.max_telemetry_age_s,
+                                       min_value=0.01, max_value=10.0),
+        max_target_interval_s=sec.number("max_target_interval_s", interval_s,
+                                         min_value=0.05, max_value=10.0),
+        failsafe_gap_fraction=sec.number("failsafe_gap_fraction", d.failsafe_gap_fraction,
+                                         min_value=0.05, max_value=1.0),
+    )
     sec.done()
     return out
 
@@ -424,6 +469,7 @@ def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceC
     cfg = ServiceConfig(
         connection=connection,
         clock=_clock(top.section("clock", required=False)),
+        keepup=_keepup(top.section("keepup", required=False), 1.0 / guidance.rate_hz),
         telemetry=_telemetry(top.section("telemetry", required=False)),
         guidance=guidance,
         goals=goals,
@@ -450,6 +496,12 @@ def _check_consistency(cfg: ServiceConfig, top: Section) -> None:
         top.fail("guidance.max_estimate_age_s",
                  f"{cfg.guidance.max_estimate_age_s:g} s is far beyond the link timeout",
                  "keep it below 2 x connection.link_timeout_s")
+    period_s = 1.0 / cfg.guidance.rate_hz
+    if cfg.keepup.max_target_interval_s <= period_s:
+        top.fail("keepup.max_target_interval_s",
+                 f"{cfg.keepup.max_target_interval_s:g} s is not longer than the guidance "
+                 f"period {period_s:g} s: every cycle would count as a gap",
+                 f"make it at least 2 x the period ({2 * period_s:g} s)")
     if cfg.origin is None or not cfg.chart.polygons:
         return
     from papf_companion.geodesy import LocalFrame

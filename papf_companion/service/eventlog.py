@@ -13,6 +13,10 @@ import time
 from pathlib import Path
 from typing import IO, Any
 
+_ENCODER = json.JSONEncoder(separators=(",", ":"), allow_nan=False)
+"""`json.dumps(record, separators=(",", ":"), allow_nan=False)`, built once: dumps builds an
+encoder for every call that passes options."""
+
 
 def _clean(value: Any) -> Any:
     """JSON has no NaN or infinity: write them as null."""
@@ -45,7 +49,7 @@ class EventLog:
         record = {"t_s": round(t_s, 3), "wall_time_s": round(time.time(), 3), "event": event}
         record.update(fields)
         try:  # the common case has no NaN or infinity: no need to walk the record
-            line = json.dumps(record, separators=(",", ":"), allow_nan=False)
+            line = _ENCODER.encode(record)
         except ValueError:
             line = json.dumps(_clean(record), separators=(",", ":"))
         self._fh.write(line + "\n")

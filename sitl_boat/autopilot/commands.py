@@ -366,6 +366,17 @@ def handle_heartbeat(ap: Autopilot, msg: Any, link: int) -> None:
     """Ground-station heartbeats keep links alive; the autopilot has no GCS failsafe here."""
 
 
+def handle_timesync(ap: Autopilot, msg: Any, link: int) -> None:
+    """GCS_MAVLINK::handle_timesync: a request (tc1 == 0) is answered on its link with the
+    vehicle's boot time in nanoseconds as tc1 and the request's ts1 echoed; a response to a
+    request of ours carries nothing the autopilot uses."""
+    if int(msg.tc1) != 0:
+        return
+    # tc1 0 would read as another request: at boot time 0 the answer says 1 ns
+    now_ns = max(1, round(ap.now_s * 1e9))
+    ap._send(link, mavlink.MAVLink_timesync_message(now_ns, int(msg.ts1)))
+
+
 Handler = Callable[["Autopilot", Any, int], None]
 
 HANDLERS: dict[str, Handler] = {
@@ -389,4 +400,5 @@ HANDLERS: dict[str, Handler] = {
     "MISSION_SET_CURRENT": handle_mission_set_current,
     "MISSION_ACK": handle_mission_ack,
     "HEARTBEAT": handle_heartbeat,
+    "TIMESYNC": handle_timesync,
 }

@@ -163,6 +163,7 @@ class Autopilot:
         self.mode = Mode.INITIALISING
         self._position_was_ok = False
         self._tick_cache: dict[int, Any] = {}
+        self._guided_last: ControlTarget | None = None
         self._enter_mode_state(self.mode)
 
     def _boot_mode(self) -> Mode:
@@ -251,7 +252,8 @@ class Autopilot:
         if throttle is not None and math.isfinite(throttle):
             # VFR_HUD.throttle is uint16: GCS_MAVLINK::send_vfr_hud sends
             # abs(vfr_hud_throttle()), Rover's motors throttle in -100..100 percent
-            self.throttle_pct = min(round(abs(throttle) * 100), 100)
+            pct = round(abs(throttle) * 100)
+            self.throttle_pct = pct if pct < 100 else 100
         if self.est.position_ok and not self._position_was_ok:
             self._position_was_ok = True
             self.statustext(SEV_INFO, "EKF3 IMU0 is using GPS")
@@ -595,9 +597,9 @@ class Autopilot:
     def _run_mode(self, now_s: float) -> ControlTarget:
         mode = self.mode
         nav = self.nav
-        if mode in (Mode.HOLD, Mode.INITIALISING):
+        if mode in _STOPPED_MODES:
             return STOP
-        if mode in (Mode.MANUAL, Mode.ACRO, Mode.STEERING, Mode.SIMPLE):
+        if mode in _MANUAL_MODES:
             return _MANUAL_IDLE
         sub = nav.submode
         if sub in ("heading", "turn_rate"):
@@ -605,12 +607,8 @@ class Autopilot:
                 self.statustext(SEV_WARNING, f"target not received last "
                                              f"{self.guid_timeout_s:g}secs, stopping")
                 self.start_loiter()
-            elif sub == "heading":
-                return ControlTarget("heading", heading_rad=nav.heading_rad,
-                                     speed_mps=nav.speed_mps)
             else:
-                return ControlTarget("turn_rate", turn_rate_radps=nav.turn_rate_radps,
-                                     speed_mps=nav.speed_mps)
+                return self._guided_target(nav)
         nav = self.nav
         x, y = self._here()
         if nav.submode == "wp" and nav.dest is not None and nav.origin is not None:
@@ -629,6 +627,23 @@ class Autopilot:
                 now_s >= self.auto_hold_until_s:
             self._auto_hold_done()
         return STOP
+
+    def _guided_target(self, nav: Nav) -> ControlTarget:
+        """The demand of a guided heading / turn-rate target: the same every frame until the
+        next command, so it is built once. The values are compared by identity, an exact test
+        (-0.0 and NaN included) of whether ``nav`` still holds the floats it was built from."""
+        last = self._guided_last
+        if nav.submode == "heading":
+            if last is None or last.kind != "heading" or last.heading_rad is not \
+                    nav.heading_rad or last.speed_mps is not nav.speed_mps:
+                last = ControlTarget("heading", heading_rad=nav.heading_rad,
+                                     speed_mps=nav.speed_mps)
+        elif last is None or last.kind != "turn_rate" or last.turn_rate_radps is not \
+                nav.turn_rate_radps or last.speed_mps is not nav.speed_mps:
+            last = ControlTarget("turn_rate", turn_rate_radps=nav.turn_rate_radps,
+                                 speed_mps=nav.speed_mps)
+        self._guided_last = last
+        return last
 
     def _run_mode_after_reach(self, now_s: float) -> ControlTarget:
         if self.nav.submode == "loiter" and self.nav.dest is not None:
@@ -717,5 +732,9 @@ class Autopilot:
 
 
 _MANUAL_IDLE = ControlTarget("manual", throttle=0.0, steering=0.0)
+# hashed once: a tuple of enum members built and compared in each frame costs more than the
+# mode logic itself
+_STOPPED_MODES = frozenset({Mode.HOLD, Mode.INITIALISING})
+_MANUAL_MODES = frozenset({Mode.MANUAL, Mode.ACRO, Mode.STEERING, Mode.SIMPLE})
 
 _HANDLERS = commands.HANDLERS

@@ -7,6 +7,7 @@ overrides single messages. All times are simulated seconds.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 # MAVLink message ids used in the stream groups
@@ -69,6 +70,9 @@ class LinkStreams:
     overrides_s: dict[int, float | None] = field(default_factory=dict)
     next_due_s: dict[int, float] = field(default_factory=dict)
     intervals_s: dict[int, float] = field(default_factory=dict)
+    _earliest_due_s: float = field(default=-math.inf, init=False, repr=False, compare=False)
+    """The soonest due time of any message (-inf: not known, look at each): most frames send
+    nothing, and one comparison tells."""
 
     def __post_init__(self) -> None:
         self.recompute()
@@ -99,6 +103,7 @@ class LinkStreams:
             if msg_id not in intervals:
                 del self.next_due_s[msg_id]
         self.intervals_s = intervals
+        self._earliest_due_s = -math.inf
 
     def set_group_rate(self, group: str, rate_hz: float) -> None:
         self.group_rate_hz[group] = max(0.0, rate_hz)
@@ -120,6 +125,8 @@ class LinkStreams:
     def due(self, now_s: float) -> list[int]:
         """Message ids whose interval has elapsed; advances their due times."""
         out: list[int] = []
+        if now_s + 1e-9 < self._earliest_due_s:
+            return out
         next_due = self.next_due_s
         for msg_id, interval in self.intervals_s.items():
             due = next_due.get(msg_id)
@@ -129,4 +136,7 @@ class LinkStreams:
                     next_due[msg_id] = now_s + interval
                 else:
                     next_due[msg_id] = due + interval
+        # every scheduled message now has a due time (set_group_rate / set_interval drop
+        # some, and recompute() forgets the earliest)
+        self._earliest_due_s = min(next_due.values()) if next_due else math.inf
         return out

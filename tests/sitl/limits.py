@@ -24,9 +24,9 @@ STATIC_CLEARANCE_M = 2.0
 """Least hull-to-outline distance to a charted obstacle; the planner grows every outline by the
 chart margin (3 m) before it plans."""
 
-SPEEDUP = 30.0
-"""Simulated seconds per wall second: fast, and still slow enough for the service to keep its
-0.2 s guidance period on a loaded two-core machine."""
+SPEEDUP: float | None = None
+"""The loop tests' pacing: None is lockstep (sitl-boat waits for the service every frame), so
+a loaded machine takes longer but the voyage is the same."""
 
 REACH_SLACK_M = 1.0
 """Allowance on an acceptance radius for the 4 Hz truth track (0.5 m of travel between states)."""
@@ -81,7 +81,7 @@ def assert_safe(result: Any) -> None:
 
 
 def assert_kept_up(result: Any) -> None:
-    """The service planned every guidance period of vehicle time (it kept up with the speed-up)."""
+    """The service planned every guidance period of vehicle time (it kept up)."""
     ts = [e["t_s"] for e in result.events_of("plan")]
     assert len(ts) > 10, "the service hardly planned"
     gaps = intervals(ts)

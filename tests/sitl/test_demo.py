@@ -11,8 +11,8 @@ from support.processes import BIN
 
 def test_demo_reaches_its_goal_without_collision_and_writes_its_outputs(tmp_path: Path) -> None:
     out = tmp_path / "demo"
-    res = subprocess.run([str(BIN / "papf-companion"), "demo", "--out", str(out), "--speedup",
-                          "30", "--quiet"], capture_output=True, text=True, timeout=240)
+    res = subprocess.run([str(BIN / "papf-companion"), "demo", "--out", str(out), "--quiet"],
+                         capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr[-2000:]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["goals_reached"] == summary["goals_total"] == 1

@@ -120,9 +120,9 @@ def truth_speeds(result: LoopResult, t0_s: float, t1_s: float) -> list[float]:
 
 
 # --- the ground station -----------------------------------------------------------------------
-def ground_station(port: int) -> mavutil.mavfile:
+def ground_station(port: int, *, lockstep: bool = True) -> mavutil.mavfile:
     """A GCS client with all its streams at 4 Hz, so it reads vehicle time to 0.25 s."""
-    m = gcs(port)
+    m = gcs(port, lockstep=lockstep)
     m.mav.request_data_stream_send(1, 1, mavlink.MAV_DATA_STREAM_ALL, 4, 1)
     return m
 
@@ -520,8 +520,9 @@ def test_link_outage_vehicle_loiters_and_guidance_resumes(tmp_path, kind: str) -
                      and window[0] <= e["t_s"] < window[1])
         assert first["reason"] == "link lost", first
         assert first["t_s"] <= closed[0]["t_s"] + 2 * GUIDANCE_PERIOD_S, (first, closed)
-        # the service retries on a wall-clock back-off (at most 2 s), long at this speed-up
-        reconnect_s = 2.0 * SPEEDUP
+        # the service retries on a wall-clock back-off (at most 2 s); meanwhile the simulator
+        # runs at the real rate (lockstep with a late client) or at the speed-up
+        reconnect_s = 2.0 * (SPEEDUP or 1.0)
     else:
         assert relay.dropped_to_vehicle_bytes > 0 and relay.connections == 1
     assert resumed and resumed[0] < FAULT_END_S + 2.0 + reconnect_s, resumed[:3]
@@ -569,8 +570,9 @@ def test_signal_mid_run_exits_zero_after_hold(tmp_path, sig: signal.Signals) -> 
             hb = m.messages["HEARTBEAT"]
             assert hb.custom_mode == GUIDED and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
             os.kill(service.pid, sig)
-            rc = service.wait(timeout=30)
+            # keep reading (this client is in the lockstep) while the service leaves
             modes = modes_until(m, signal_s + 30.0)
+            rc = service.wait(timeout=30)
         finally:
             m.close()
         return {"rc": rc, "signal_s": signal_s, "modes": modes}

@@ -12,6 +12,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 from pymavlink import mavutil, mavwp
@@ -21,41 +22,44 @@ pytestmark = pytest.mark.sitl
 
 ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
+GUARD_S = 60.0
+"""Wall seconds a wait may take before the test counts as hung (never decides a result)."""
 
 
 def wait_position_ok(m: mavutil.mavfile) -> None:
-    wait_for(m, lambda e: e.flags & 16, "EKF_STATUS_REPORT", 15.0)
+    wait_for(m, lambda e: e.flags & 16, "EKF_STATUS_REPORT", GUARD_S)
 
 
-def command_ack(m: mavutil.mavfile, command: int, timeout_s: float = 5.0) -> int:
-    return wait_for(m, lambda a: a.command == command, "COMMAND_ACK", timeout_s).result
+def command_ack(m: mavutil.mavfile, command: int) -> int:
+    return wait_for(m, lambda a: a.command == command, "COMMAND_ACK", GUARD_S).result
 
 
-def test_pymavlink_ground_station_modes_arming_and_heading_hold(sitl) -> None:
-    m = connect(sitl.port)
+def test_pymavlink_ground_station_modes_arming_and_heading_hold(sitl, vehicle) -> None:
+    m = connect(sitl.port, lockstep=True)
     assert m.messages["HEARTBEAT"].type == 11
     m.mav.request_data_stream_send(1, 1, 0, 10, 1)
     wait_position_ok(m)
     m.set_mode("GUIDED")
     assert command_ack(m, 176) == 0
-    wait_for(m, lambda hb: hb.custom_mode == 15, "HEARTBEAT")
+    wait_for(m, lambda hb: hb.custom_mode == 15, "HEARTBEAT", GUARD_S)
     assert m.flightmode == "GUIDED"
     m.arducopter_arm()
     assert command_ack(m, 400) == 0
     m.motors_armed_wait()
-    # heading hold: 90 deg at half thrust, re-sent at 20 Hz wall (1 Hz of simulated time)
+    # heading hold: 90 deg at half thrust, re-sent every 0.5 s of vehicle time, for 20 s of it
     yaw = math.radians(90.0)
     q = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
     headings: list[float] = []
-    end = time.monotonic() + 4.0
-    next_send = 0.0
-    while time.monotonic() < end:
-        if time.monotonic() >= next_send:
+    sent_ms: list[int] = []
+
+    def hold(msg: Any, now_ms: int) -> None:
+        if now_ms >= 0 and (not sent_ms or now_ms >= sent_ms[-1] + 500):
             m.mav.set_attitude_target_send(0, 1, 1, 39, q, 0, 0, 0, 0.5)
-            next_send = time.monotonic() + 0.05
-        msg = m.recv_match(type="VFR_HUD", blocking=True, timeout=0.05)
-        if msg is not None:
+            sent_ms.append(now_ms)
+        if msg.get_type() == "VFR_HUD":
             headings.append(msg.heading)
+
+    vehicle.read_for(m, 20.0, hold)
     assert len(headings) > 20
     assert headings[0] < 45 or headings[0] > 315  # started north
     tail = headings[-10:]
@@ -64,10 +68,10 @@ def test_pymavlink_ground_station_modes_arming_and_heading_hold(sitl) -> None:
     m.close()
 
 
-def test_pymavlink_mission_upload_and_download(sitl) -> None:
-    m = connect(sitl.port)
+def test_pymavlink_mission_upload_and_download(sitl, vehicle) -> None:
+    m = connect(sitl.port, lockstep=True)
     wait_position_ok(m)
-    home = wait_for(m, lambda h: True, "HOME_POSITION", 10.0) if "HOME_POSITION" not in \
+    home = wait_for(m, lambda h: True, "HOME_POSITION", GUARD_S) if "HOME_POSITION" not in \
         m.messages else m.messages["HOME_POSITION"]
     lat0, lon0 = home.latitude * 1e-7, home.longitude * 1e-7
     loader = mavwp.MAVWPLoader(target_system=1, target_component=1)
@@ -76,38 +80,44 @@ def test_pymavlink_mission_upload_and_download(sitl) -> None:
             1, 1, i, 6 if i else 0, 16, 0, 1, 0, 0, 0, 0, round((lat0 + dlat) * 1e7),
             round((lon0 + dlon) * 1e7), 0))
     m.waypoint_clear_all_send()
-    wait_for(m, lambda a: a.type == 0, "MISSION_ACK")
+    wait_for(m, lambda a: a.type == 0, "MISSION_ACK", GUARD_S)
     m.waypoint_count_send(loader.count())
     for _ in range(loader.count()):
         req = m.recv_match(type=["MISSION_REQUEST", "MISSION_REQUEST_INT"], blocking=True,
-                           timeout=5)
+                           timeout=GUARD_S)
         assert req is not None
         m.mav.send(loader.wp(req.seq))
-    ack = wait_for(m, lambda a: True, "MISSION_ACK")
+    ack = wait_for(m, lambda a: True, "MISSION_ACK", GUARD_S)
     assert ack.type == 0
-    # a second client (a companion) downloads it
-    companion = connect(sitl.port, source_system=1)
-    companion.mav.srcComponent = 191
+    # a second client (a companion, not joined) downloads it; the ground station goes on
+    # reading, so simulated time runs, until the companion has the vehicle's heartbeat
+    companion = mavutil.mavlink_connection(f"tcp:127.0.0.1:{sitl.port}", source_system=1,
+                                           source_component=191, autoreconnect=False)
+    vehicle.read_until(m, lambda *_: companion.recv_match(type="HEARTBEAT") is not None)
     companion.waypoint_request_list_send()
-    count = wait_for(companion, lambda c: True, "MISSION_COUNT").count
+    count = wait_for(companion, lambda c: True, "MISSION_COUNT", GUARD_S).count
     assert count == 3
     got = []
     for seq in range(count):
         companion.mav.mission_request_int_send(1, 1, seq)
-        got.append(wait_for(companion, lambda it, s=seq: it.seq == s, "MISSION_ITEM_INT"))
+        got.append(wait_for(companion, lambda it, s=seq: it.seq == s, "MISSION_ITEM_INT",
+                            GUARD_S))
     companion.mav.mission_ack_send(1, 1, 0)
     assert (got[2].x, got[2].y) == (loader.wp(2).x, loader.wp(2).y)
     companion.close()
     m.close()
 
 
-def test_mavproxy_sets_guided_arms_and_holds_a_heading(sitl, tmp_path) -> None:
+def test_mavproxy_sets_guided_arms_and_holds_a_heading(sitl_paced, vehicle, tmp_path) -> None:
     """MAVProxy as the ground station: GUIDED, arm, then SET_ATTITUDE_TARGET (type_mask 39,
     heading in the quaternion) from its message module; its own VFR_HUD readout shows the
-    boat turn to the heading and hold it."""
-    watcher = connect(sitl.port, source_system=254)
+    boat turn to the heading and hold it. MAVProxy does not join a lockstep and its repeat
+    timers run on the wall clock, so the simulator is paced (5x: the 0.05 s repeat is 0.25 s
+    of vehicle time, far inside the 3 s guided timeout); how long to hold is vehicle time."""
+    sitl = sitl_paced
+    watcher = connect(sitl.port, source_system=254, timeout_s=GUARD_S)
     wait_position_ok(watcher)
-    start_deg = wait_for(watcher, lambda m: True, "VFR_HUD").heading
+    start_deg = wait_for(watcher, lambda m: True, "VFR_HUD", GUARD_S).heading
     target_deg = (start_deg + 90) % 360
     half = math.radians(target_deg) / 2
     quat = f"[{math.cos(half):.7f},0,0,{math.sin(half):.7f}]"
@@ -123,10 +133,9 @@ def test_mavproxy_sets_guided_arms_and_holds_a_heading(sitl, tmp_path) -> None:
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         hb = wait_for(watcher, lambda h: h.custom_mode == 15 and h.base_mode & 128,
-                      "HEARTBEAT", 20.0)
+                      "HEARTBEAT", GUARD_S)
         assert mavutil.mode_string_v10(hb) == "GUIDED"
-        # 20x speed-up: 1.5 s of wall time is 30 s of boat time, ample for a 90 degree turn.
-        time.sleep(1.5)
+        vehicle.read_for(watcher, 30.0)  # ample for a 90 degree turn, then holding it
     finally:
         os.kill(proc.pid, signal.SIGTERM)
         try:
@@ -148,30 +157,42 @@ def test_lockstep_duration_truth_and_tlog(tmp_path, sitl_tools) -> None:
     truth = tmp_path / "truth.jsonl"
     tlog = tmp_path / "run.tlog"
     sitl = sitl_tools.start_sitl("--lockstep", "--duration-s", "30", "--truth", str(truth),
-                      "--tlog", str(tlog))
+                                 "--tlog", str(tlog))
     try:
-        m = connect(sitl.port)  # lockstep starts the clock when this client connects
+        m = connect(sitl.port, lockstep=True)  # the clock starts when this client joins
         last = None
-        end = time.monotonic() + 20
+        end = time.monotonic() + GUARD_S
         while sitl.proc.poll() is None and time.monotonic() < end:
             msg = m.recv_match(type="SYSTEM_TIME", blocking=True, timeout=0.2)
             if msg is not None:
                 last = msg
-        assert sitl.proc.wait(20) == 0
+        assert sitl.proc.wait(GUARD_S) == 0
     finally:
         sitl_tools.stop(sitl.proc)
     assert last is not None and last.time_boot_ms >= 28_000
     lines = truth.read_text().splitlines()
     assert len(lines) > 10
-    assert "summary" in json.loads(lines[-1])
+    summary = json.loads(lines[-1])["summary"]
+    assert summary["lockstep"]["late_replies"] == 0
     log = mavutil.mavlink_connection(str(tlog))
     types = set()
     first_stamp = None
+    requests: list[int] = []
+    answered: set[int] = set()
     while (msg := log.recv_match()) is not None:
         types.add(msg.get_type())
         first_stamp = first_stamp or msg._timestamp
+        if msg.get_type() == "TIMESYNC" and msg.get_srcSystem() == 1 and msg.tc1 == 0:
+            requests.append(msg.ts1)
+        elif msg.get_type() == "TIMESYNC" and msg.get_srcSystem() == 255 and msg.tc1 != 0:
+            answered.add(msg.ts1)
     assert {"HEARTBEAT", "GLOBAL_POSITION_INT", "ATTITUDE"} <= types
     assert msg is None and first_stamp is not None
+    # the handshake is in the log: the simulator's requests (tokens: boot time in ns, strictly
+    # increasing) and the client's answers, each echoing a request's token
+    assert len(requests) >= 29 and requests == sorted(set(requests))
+    assert requests[0] >= 0 and requests[-1] <= 30 * 10**9
+    assert len(answered) >= 28 and answered <= set(requests)
 
 
 def test_bad_arguments_exit_2_with_one_line(tmp_path) -> None:

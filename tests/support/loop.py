@@ -1,8 +1,9 @@
 """The SITL loop: sitl-boat and `papf-companion run` as two processes over loopback TCP.
 
 The service is started from a config built the way `papf-companion demo` builds it (the
-scenario's chart and `task:` goals, time scale = speed-up), plus per-test overrides. The test
-judges the run by the simulator's truth log, never by what the service believes.
+scenario's chart and `task:` goals; lockstep by default, so the outcome does not depend on the
+machine's load), plus per-test overrides. The test judges the run by the simulator's truth
+log, never by what the service believes.
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ from typing import Any
 import yaml
 from pymavlink import mavutil
 
-from papf_companion.demo import DEFAULT_CONFIG, read_truth, service_config_for
+from papf_companion.demo import DEFAULT_CONFIG, pacing_args, read_truth, service_config_for
+from support.mavclient import join_lockstep
 from support.processes import BIN, SitlProcess, start_sitl, stop
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "sitl" / "scenarios"
@@ -87,10 +89,17 @@ def deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def gcs(port: int) -> mavutil.mavfile:
-    """A ground-station client (system 255) on its own TCP connection to the simulator."""
+def gcs(port: int, *, lockstep: bool = True) -> mavutil.mavfile:
+    """A ground-station client (system 255) on its own TCP connection to the simulator.
+
+    By default it joins the lockstep, so what it does happens at the same vehicle time
+    however long the test takes to do it; a watching one (lockstep=False) never holds the
+    simulation back.
+    """
     m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{port}", source_system=255,
                                    source_component=190, autoreconnect=False)
+    if lockstep:
+        join_lockstep(m)
     if m.wait_heartbeat(timeout=10) is None:
         raise AssertionError("no heartbeat from sitl-boat")
     return m
@@ -113,13 +122,15 @@ def wait_vehicle_time(m: mavutil.mavfile, t_s: float, wall_timeout_s: float = 12
     raise AssertionError(f"vehicle time did not reach {t_s} s")
 
 
-def run_loop(tmp: Path, scenario: str | Path, *, speedup: float = 30.0,
+def run_loop(tmp: Path, scenario: str | Path, *, speedup: float | None = None,
              overrides: dict[str, Any] | None = None, max_wall_s: float = 120.0,
              during: Callable[[SitlProcess, subprocess.Popen[str]], dict[str, Any]] | None = None,
              before: Callable[[SitlProcess], None] | None = None,
              connect_port: Callable[[int], int] | None = None,
              sitl_args: tuple[str, ...] = ()) -> LoopResult:
     """Run one voyage; `during` runs in the test while both processes live (its dict is kept).
+
+    `speedup` None (the default) runs the simulator in lockstep with the service.
 
     `connect_port` maps the simulator's port to the one the service should use (a proxy).
     The service is given --exit-when-done; a run that does not finish is stopped after
@@ -131,7 +142,7 @@ def run_loop(tmp: Path, scenario: str | Path, *, speedup: float = 30.0,
     out = tmp / "run"
     out.mkdir(parents=True, exist_ok=True)
     truth_path = out / "truth.jsonl"
-    sitl = start_sitl("--scenario", str(scenario), "--speedup", f"{speedup:g}",
+    sitl = start_sitl("--scenario", str(scenario), *pacing_args(speedup),
                       "--truth", str(truth_path), "--tlog", str(out / "vehicle.tlog"),
                       *sitl_args)
     service: subprocess.Popen[str] | None = None

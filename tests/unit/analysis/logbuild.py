@@ -19,8 +19,12 @@ from typing import Any
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-TLOG_DIR = Path(__file__).resolve().parents[3] / ".." / "shared" / "data" / "tlogs"
-SHARED_LOGS = sorted(p.name for p in TLOG_DIR.glob("*.tlog"))
+TLOG_DIR = Path(__file__).resolve().parents[2] / "data" / "tlogs"
+"""The committed test logs: real autopilots' and the simulator's (see its README)."""
+NOISY_MISSION = "sitl_boat_mission_gcs_noisy.tlog"
+"""Built in the test run from the mission log by :func:`noisy_log`."""
+FIXTURE_LOGS = sorted(p.name for p in TLOG_DIR.glob("*.tlog"))
+LOGS = [*FIXTURE_LOGS, NOISY_MISSION]
 KEPT_TYPES = frozenset({
     "HEARTBEAT", "GLOBAL_POSITION_INT", "GPS_RAW_INT", "ATTITUDE", "STATUSTEXT", "AIS_VESSEL",
     "SET_ATTITUDE_TARGET", "SET_POSITION_TARGET_GLOBAL_INT", "PARAM_VALUE", "AUTOPILOT_VERSION",
@@ -173,4 +177,55 @@ def boat_log(
             out += record(heartbeat(mav, custom_mode=15, armed=True), t_us)
         out += record(position(mav, t_ms, 50.0 + i * 1e-6, -1.2, 1.1, 0.0, 0), t_us)
         out += record(attitude(mav, t_ms, 0.0), t_us)
+    return bytes(out)
+
+
+def records(data: bytes) -> list[bytes]:
+    """Split a clean tlog into its records (the frames' length bytes say where)."""
+    out, pos = [], 0
+    while pos < len(data):
+        magic, length = data[pos + 8], data[pos + 9]
+        size = 8 + length + (12 if magic == 0xFD else 8)
+        if magic == 0xFD and data[pos + 10] & mavlink.MAVLINK_IFLAG_SIGNED:
+            size += mavlink.MAVLINK_SIGNATURE_BLOCK_LEN
+        out.append(data[pos : pos + size])
+        pos += size
+    return out
+
+
+def v2_frame(msg_id: int, payload: bytes, flags: int = 0) -> bytes:
+    """A MAVLink 2 frame with any id and flags (the CRC is not checked for unknown ids)."""
+    header = struct.pack("<BBBBBBBHB", 0xFD, len(payload), flags, 0, 0, 1, 1, msg_id & 0xFFFF,
+                         msg_id >> 16)
+    return header + payload + b"\x12\x34"
+
+
+# --- the warts of ArduPilot's autotest tlog, on a clean recorded log ------------------------
+CONSOLE_TEXT = b"Init ArduRover\nFree RAM: 131072\nArduPilot Ready\n"
+"""Console text logged one byte per record before the frames, as the autotest's tlog starts."""
+UNSTAMPED_TEXT = b"AP: EKF3 IMU0 initialised\n" * 3
+"""Text with no stamps at all: the reader has to slide over it to the next plausible stamp."""
+JUNK = b"\x00\x01\x02 line noise \x03\x04"
+"""Junk between records (no MAVLink start byte in it)."""
+JUNK_EVERY = 500
+UNKNOWN_IDS = (0xABCDE, 0xABCDF, 0xBCDEF)
+"""Message ids outside the dialect, one frame each, before records 1250, 2250 and 3250."""
+
+
+def noisy_log(data: bytes) -> bytes:
+    """``data`` (a clean tlog) with console text and unstamped text before the first record,
+    ``JUNK`` before every ``JUNK_EVERY``-th record and a frame of each ``UNKNOWN_IDS``."""
+    recs = records(data)
+    first_stamp = recs[0][:8]
+    out = bytearray()
+    for c in CONSOLE_TEXT:
+        out += first_stamp + bytes([c])
+    out += UNSTAMPED_TEXT
+    unknown = {1250 + 1000 * k: msg_id for k, msg_id in enumerate(UNKNOWN_IDS)}
+    for i, rec in enumerate(recs):
+        if i and i % JUNK_EVERY == 0:
+            out += JUNK
+        if i in unknown:
+            out += rec[:8] + v2_frame(unknown[i], b"\x01\x02\x03\x04")
+        out += rec
     return bytes(out)

@@ -11,6 +11,7 @@ import random
 from pathlib import Path
 
 import pytest
+from data.record_tlogs import GUIDED_LOG
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from unit.analysis.logbuild import TLOG_DIR, simple_log
 
@@ -29,7 +30,7 @@ def _run(capsys, *argv: str) -> tuple[int, str, str]:
 def test_boat_log_outputs_and_csv(tmp_path: Path, capsys, reference) -> None:
     out = tmp_path / "boat"
     kinds = ("GLOBAL_POSITION_INT", "SET_ATTITUDE_TARGET", "VFR_HUD")
-    code, text, err = _run(capsys, str(TLOG_DIR / "ardurover_boat_guided_ais.tlog"), "--out",
+    code, text, err = _run(capsys, str(TLOG_DIR / GUIDED_LOG), "--out",
                            str(out), "--csv", "global_position_int,SET_ATTITUDE_TARGET, vfr_hud")
     assert code == 0, err
     summary = json.loads((out / "summary.json").read_text())
@@ -49,7 +50,7 @@ def test_boat_log_outputs_and_csv(tmp_path: Path, capsys, reference) -> None:
         blocks[kind] = (len(expected), len(expected) + len(fields))
         expected += [f"{kind}.{f}" for f in fields]
     assert rows[0] == expected
-    ref = reference("ardurover_boat_guided_ais.tlog")
+    ref = reference(GUIDED_LOG)
     assert len(rows) - 1 == sum(ref.counts[k] for k in kinds)
     seen = {k: [] for k in kinds}
     for row in rows[1:]:

@@ -20,7 +20,9 @@ from unit.analysis.logbuild import (
     packer,
     pymavlink_read,
     record,
+    records,
     simple_log,
+    v2_frame,
 )
 
 from papf_companion.analysis.errors import LogError
@@ -95,20 +97,9 @@ def test_truncated_last_record(tmp_path: Path, cut: int) -> None:
     _same_as_pymavlink(path)
 
 
-def _records(data: bytes) -> list[bytes]:
-    """Split a clean tlog into its records (the frames' length bytes say where)."""
-    out, pos = [], 0
-    while pos < len(data):
-        magic, length = data[pos + 8], data[pos + 9]
-        size = 8 + length + (12 if magic == 0xFD else 8)
-        out.append(data[pos : pos + size])
-        pos += size
-    return out
-
-
 @pytest.mark.parametrize("junk", [b"\x00" * 3, b"hello world", b"\x01\xfd\x02", b"\xfe\x05\x00"])
-def test_junk_between_records(tmp_path: Path, junk: bytes) -> None:
-    recs = _records(simple_log(seconds=3, rate_hz=5))
+def test_junk_betweenrecords(tmp_path: Path, junk: bytes) -> None:
+    recs = records(simple_log(seconds=3, rate_hz=5))
     data = b"".join(recs[:10]) + junk + b"".join(recs[10:])
     path = _write(tmp_path, data)
     scan = read_tlog(path, ("GLOBAL_POSITION_INT",))
@@ -121,7 +112,7 @@ def test_junk_between_records(tmp_path: Path, junk: bytes) -> None:
 
 
 def test_junk_before_the_first_record(tmp_path: Path) -> None:
-    recs = _records(simple_log(seconds=3, rate_hz=5))
+    recs = records(simple_log(seconds=3, rate_hz=5))
     # Console text logged one byte per record, as ArduPilot's autotest tlog starts.
     text = b"".join(struct.pack(">Q", T0_US) + bytes([c]) for c in b"Init ArduRover\n")
     path = _write(tmp_path, text + b"".join(recs))
@@ -134,7 +125,7 @@ def test_junk_before_the_first_record(tmp_path: Path) -> None:
 @pytest.mark.parametrize("junk", [bytes(100), bytes(5000), random.Random(5).randbytes(3000)])
 def test_long_junk_is_slid_over_as_pymavlink_does(tmp_path: Path, junk: bytes) -> None:
     # Longer than the windows tried one by one: the block search must find the same stamp.
-    recs = _records(simple_log(seconds=3, rate_hz=5))
+    recs = records(simple_log(seconds=3, rate_hz=5))
     path = _write(tmp_path, b"".join(recs[:10]) + junk + b"".join(recs[10:]))
     scan = read_tlog(path, ("GLOBAL_POSITION_INT",))
     assert scan.of("GLOBAL_POSITION_INT")[-1].time_boot_ms == 3800
@@ -164,7 +155,7 @@ def test_padding_reaches_the_summary() -> None:
 
 
 def test_bad_crc_is_skipped_and_named(tmp_path: Path) -> None:
-    recs = _records(simple_log(seconds=3, rate_hz=5))
+    recs = records(simple_log(seconds=3, rate_hz=5))
     broken = bytearray(recs[5])
     broken[8 + 12] ^= 0xFF  # a payload byte of a MAVLink 2 frame
     path = _write(tmp_path, b"".join(recs[:5]) + bytes(broken) + b"".join(recs[6:]))
@@ -177,15 +168,9 @@ def test_bad_crc_is_skipped_and_named(tmp_path: Path) -> None:
     _same_as_pymavlink(path)
 
 
-def _v2_frame(msg_id: int, payload: bytes, flags: int = 0) -> bytes:
-    header = struct.pack("<BBBBBBBHB", 0xFD, len(payload), flags, 0, 0, 1, 1, msg_id & 0xFFFF,
-                         msg_id >> 16)
-    return header + payload + b"\x12\x34"
-
-
 def test_unknown_message_id_is_counted(tmp_path: Path) -> None:
-    recs = _records(simple_log(seconds=2, rate_hz=5))
-    odd = record(_v2_frame(0xABCDE, b"\x01\x02\x03\x04"), T0_US + 5000)
+    recs = records(simple_log(seconds=2, rate_hz=5))
+    odd = record(v2_frame(0xABCDE, b"\x01\x02\x03\x04"), T0_US + 5000)
     path = _write(tmp_path, b"".join(recs[:3]) + odd + b"".join(recs[3:]))
     scan = read_tlog(path)
     assert scan.counts["UNKNOWN_703710"] == 1
@@ -194,8 +179,8 @@ def test_unknown_message_id_is_counted(tmp_path: Path) -> None:
 
 
 def test_unknown_incompat_flags(tmp_path: Path) -> None:
-    recs = _records(simple_log(seconds=2, rate_hz=5))
-    odd = record(_v2_frame(0, b"\x00" * 9, flags=0x02), T0_US + 5000)
+    recs = records(simple_log(seconds=2, rate_hz=5))
+    odd = record(v2_frame(0, b"\x00" * 9, flags=0x02), T0_US + 5000)
     path = _write(tmp_path, b"".join(recs[:3]) + odd + b"".join(recs[3:]))
     scan = read_tlog(path)
     assert scan.bad_data == {"bad_incompat_flags": 1}
@@ -255,7 +240,7 @@ def test_progress_is_reported_to_the_end() -> None:
 @st.composite
 def damaged_logs(draw: st.DrawFn) -> bytes:
     """A clean log with junk, flipped bytes and a cut end where hypothesis chooses."""
-    recs = _records(simple_log(seconds=2, rate_hz=5))
+    recs = records(simple_log(seconds=2, rate_hz=5))
     out = bytearray()
     for rec in recs:
         if draw(st.integers(0, 9)) == 0:

@@ -7,6 +7,7 @@ import re
 from collections.abc import Callable
 
 import numpy as np
+import pymap3d
 import pytest
 
 from papf_companion.geodesy import LocalFrame
@@ -98,3 +99,20 @@ def test_bad_input_names_the_field(call: Callable[[LocalFrame], object], field: 
     with pytest.raises(ValueError, match=re.escape(field)):
         call(frame)
 
+
+
+def test_single_points_are_pymap3ds_conversions() -> None:
+    """The float code for single points follows pymap3d operation by operation."""
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        frame = LocalFrame(rng.uniform(-80.0, 80.0), rng.uniform(-180.0, 180.0),
+                           float(rng.choice([0.0, rng.uniform(-50.0, 500.0)])))
+        origin = (frame.lat0_deg, frame.lon0_deg, frame.alt0_m)
+        lat = frame.lat0_deg + rng.uniform(-0.2, 0.2)
+        lon = float(np.clip(frame.lon0_deg + rng.uniform(-0.2, 0.2), -180.0, 180.0))
+        e, n, _ = pymap3d.geodetic2enu(lat, lon, frame.alt0_m, *origin, deg=True)
+        assert frame.to_local(lat, lon) == pytest.approx((float(e), float(n)), abs=1e-9)
+        x, y = rng.uniform(-20_000.0, 20_000.0, 2)
+        lat_ref, lon_ref = frame._surface_point(x, y)  # pymap3d, as the arrays are converted
+        got = frame.to_geodetic(x, y)
+        assert got == pytest.approx((float(lat_ref), float(lon_ref)), abs=1e-12)

@@ -15,15 +15,22 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from papf_companion.mavlink.codec import MavCodec
 
-TLOGS = Path(__file__).resolve().parents[3] / ".." / "shared" / "data" / "tlogs"
-VEHICLE = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+TLOGS = Path(__file__).resolve().parents[2] / "data" / "tlogs"
 
 
-def _frames(msgs: list[Any]) -> bytes:
+def _frames(msgs: list[Any], first_seq: int = 0) -> bytes:
+    """The vehicle's frames of ``msgs``, numbered from ``first_seq``.
+
+    A fresh packer each call: the sequence number is part of the CRC, and whether a CRC byte
+    happens to be a start byte decides how a damaged frame before it is re-scanned, so a test
+    must not depend on how many frames earlier tests packed.
+    """
+    vehicle = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    vehicle.seq = first_seq
     out = b""
     for msg in msgs:
-        out += msg.pack(VEHICLE)
-        VEHICLE.seq = (VEHICLE.seq + 1) % 256
+        out += msg.pack(vehicle)
+        vehicle.seq = (vehicle.seq + 1) % 256
     return out
 
 
@@ -161,9 +168,23 @@ def test_bad_incompat_flags_are_counted_and_recovered_from() -> None:
     frame = bytearray(_frames([_heartbeat()]))
     frame[2] = 0x80  # an incompatibility flag nobody defines
     codec = MavCodec()
-    msgs = codec.feed(bytes(frame) + _frames([_heartbeat(5)]))
+    msgs = codec.feed(bytes(frame) + _frames([_heartbeat(5)], first_seq=1))
     assert [m.custom_mode for m in msgs] == [5]
     assert codec.counters["bad_flags"] == 1
+
+
+def test_bad_incompat_flags_are_recovered_from_whatever_the_sequence() -> None:
+    """For a few sequence numbers the bad frame's CRC holds a start byte; the false frame it
+    begins must wait for its length in bytes, then fail its own check and give every good
+    frame back (a stream that stopped right after it could not be read yet)."""
+    good = [_heartbeat(mode) for mode in range(5, 25)]  # 420 bytes: more than any frame
+    for seq in range(256):
+        frame = bytearray(_frames([_heartbeat()], first_seq=seq))
+        frame[2] = 0x80
+        codec = MavCodec()
+        msgs = codec.feed(bytes(frame) + _frames(good, first_seq=(seq + 1) % 256))
+        assert [m.custom_mode for m in msgs] == list(range(5, 25)), seq
+        assert codec.counters["bad_flags"] >= 1, seq
 
 
 def _is_subsequence(part: list[bytes], whole: list[bytes]) -> bool:

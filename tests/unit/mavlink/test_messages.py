@@ -8,12 +8,14 @@ from this module's own formulas.
 from __future__ import annotations
 
 import math
+import struct
 from typing import Any
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
+from pymavlink.quaternion import QuaternionBase
 
 from papf_companion.mavlink import messages as m
 from papf_companion.mavlink.codec import MavCodec
@@ -127,6 +129,12 @@ def test_attitude_target_is_read_by_rover_as_compass_heading_and_speed(
     compass = math.radians(90.0 - heading_enu_deg)
     assert _angle_close(target.heading_rad, compass)
     assert target.speed_mps == pytest.approx(1.5)
+
+
+@given(st.floats(-math.pi, math.pi))
+def test_yaw_quaternion_is_pymavlinks(yaw_rad: float) -> None:
+    expected = [float(v) for v in QuaternionBase([0.0, 0.0, yaw_rad]).q]
+    assert struct.pack("<4d", *m.yaw_quaternion(yaw_rad)) == struct.pack("<4d", *expected)
 
 
 def test_attitude_thrust_is_clamped_to_forward_full_scale() -> None:

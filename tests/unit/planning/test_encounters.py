@@ -4,7 +4,7 @@ The own ship follows the planner's heading and speed exactly (as in `kinematic.p
 20 deg/s turn limit, speed from the velocity adjustment); each contact is a 12 x 4 m hull on a
 scripted course. Distances are measured here, hull to own-ship position, independently of the
 footprints the code under test builds. Also: the planner's handling of the moving sets, and
-the regression check that without them it is the static planner bit for bit.
+the regression check that without them it is the static planner (to rounding).
 """
 
 from __future__ import annotations
@@ -405,7 +405,7 @@ def test_force_total_includes_the_moving_terms() -> None:
     assert math.atan2(f.total[1], f.total[0]) == pytest.approx(out.heading_desired_enu_rad)
 
 
-# --- regression: without moving sets the planner is the static one, bit for bit ---------------
+# --- regression: without moving sets the planner is the static one, to rounding --------------
 
 
 @pytest.mark.parametrize(
@@ -420,7 +420,14 @@ def test_empty_moving_sets_change_nothing(own: OwnShip, goal: Goal) -> None:
 
 
 # Recorded from the static planner before moving obstacles existed (steps, path length,
-# final x, y and heading); equal to the last bit.
+# final x, y and heading).
+STATIC_RUN_TOLERANCE = 1e-7
+"""Metres and radians. A run is ~600 steps of coordinates up to ~400 m, so each operation's
+rounding is ~1e-13 m; numpy, shapely/GEOS and libm builds differ in that rounding (1.1e-13 m
+seen between numpy 2.4 / shapely 2.2 and the recording), and ~600 such steps add up to ~1e-10 m
+unless the closed loop amplifies them. 1e-7 leaves a thousandfold margin for that, while any
+change to what the planner computes moves the end point by millimetres or more. The step count
+is compared exactly."""
 STATIC_RUNS = {
     ("table1", "tapf"): (
         1067,
@@ -453,11 +460,12 @@ def test_static_runs_are_unchanged(scenario: str, variant: str) -> None:
     run = run_kinematic(
         sc.start, sc.goals[0], sc.obstacles, sc.params.with_variant(variant), sc.max_steps
     )
-    got = (
-        run.metrics.steps,
+    steps, *floats = STATIC_RUNS[(scenario, variant)]
+    assert run.metrics.steps == steps
+    got = [
         run.metrics.path_length_m,
         float(run.xy_m[-1, 0]),
         float(run.xy_m[-1, 1]),
         float(run.heading_enu_rad[-1]),
-    )
-    assert got == STATIC_RUNS[(scenario, variant)]
+    ]
+    assert got == pytest.approx(floats, rel=0.0, abs=STATIC_RUN_TOLERANCE)

@@ -104,8 +104,12 @@ def test_current_footprint_follows_heading_else_course() -> None:
     )
     north = pic.current.polygons[0]
     east = pic.current.polygons[1]
-    assert north.equals(hull(200.0, 200.0, math.pi / 2).buffer(M, join_style="mitre"))
-    assert east.equals(hull(-200.0, 200.0, 0.0).buffer(M, join_style="mitre"))
+    # Built from rotated corners there, by GEOS's mitred buffer here: the same outline up to
+    # rounding (~1e-13 m at 200 m; 1e-9 m is far below any wrong size or orientation).
+    north_hull = hull(200.0, 200.0, math.pi / 2).buffer(M, join_style="mitre")
+    east_hull = hull(-200.0, 200.0, 0.0).buffer(M, join_style="mitre")
+    assert shapely.hausdorff_distance(north, north_hull) < 1e-9
+    assert shapely.hausdorff_distance(east, east_hull) < 1e-9
     assert pic.current.names == ("course", "heading")
 
 

@@ -113,3 +113,68 @@ def test_check_config_exit_codes(tmp_path: Path, capsys: pytest.CaptureFixture[s
     err = capsys.readouterr().err
     assert "guidance.on_exit" in err and "use one of hold, none" in err
     assert main(["check-config", str(tmp_path / "missing.yaml")]) == 2
+
+
+def test_clock_and_keepup_keys_parse(tmp_path: Path) -> None:
+    cfg = load_service_config(write(tmp_path, BASE))
+    assert cfg.clock.lockstep is False
+    assert cfg.keepup.max_target_interval_s > 1.0 / cfg.guidance.rate_hz
+    path = write(tmp_path, BASE + """
+clock: {time_scale: 1.0, lockstep: true, silence_grace_s: 3.5}
+keepup: {max_telemetry_age_s: 0.3, max_target_interval_s: 0.9, failsafe_gap_fraction: 0.4}
+""")
+    cfg = load_service_config(path)
+    assert cfg.clock.lockstep is True and cfg.clock.silence_grace_s == 3.5
+    assert cfg.keepup.max_telemetry_age_s == 0.3
+    assert cfg.keepup.max_target_interval_s == 0.9
+    assert cfg.keepup.failsafe_gap_fraction == 0.4
+
+
+@pytest.mark.parametrize(
+    ("extra", "key", "fragment"),
+    [
+        ("clock: {lockstep: 1}\n", "clock.lockstep", "true or false"),
+        ("clock: {lockstep: 'yes'}\n", "clock.lockstep", "true or false"),
+        ("clock: {silence_grace_s: 0}\n", "clock.silence_grace_s", "out of range"),
+        ("clock: {silence_grace_s: 1000}\n", "clock.silence_grace_s", "out of range"),
+        ("clock: {lock_step: true}\n", "clock.lock_step", "unknown key"),
+        ("keepup: {max_telemetry_age_s: -1}\n", "keepup.max_telemetry_age_s", "out of range"),
+        ("keepup: {max_target_interval_s: 0}\n", "keepup.max_target_interval_s",
+         "out of range"),
+        ("keepup: {failsafe_gap_fraction: 1.5}\n", "keepup.failsafe_gap_fraction",
+         "out of range"),
+        ("keepup: {failsafe_gap_fraction: 0}\n", "keepup.failsafe_gap_fraction",
+         "out of range"),
+        ("keepup: {max_gap_s: 1}\n", "keepup.max_gap_s", "unknown key"),
+        ("keepup: 3\n", "keepup", "mapping"),
+    ],
+)
+def test_bad_clock_and_keepup_values_name_the_key(tmp_path: Path, extra: str, key: str,
+                                                  fragment: str) -> None:
+    with pytest.raises(ConfigError) as err:
+        load_service_config(write(tmp_path, BASE + extra))
+    assert err.value.key == key
+    assert fragment in str(err.value)
+    assert err.value.line is not None
+
+
+@pytest.mark.parametrize("interval_s", [0.2, 0.1])
+def test_a_target_interval_limit_not_above_the_guidance_period_is_refused(
+        tmp_path: Path, interval_s: float) -> None:
+    path = write(tmp_path, BASE + f"guidance: {{rate_hz: 5}}\n"
+                                  f"keepup: {{max_target_interval_s: {interval_s}}}\n")
+    with pytest.raises(ConfigError) as err:
+        load_service_config(path)
+    assert err.value.key == "keepup.max_target_interval_s"
+    assert "period" in str(err.value)
+    assert err.value.line is not None
+    ok = write(tmp_path, BASE + "guidance: {rate_hz: 5}\nkeepup: {max_target_interval_s: 0.25}\n")
+    assert load_service_config(ok).keepup.max_target_interval_s == 0.25
+
+
+def test_the_lowest_allowed_guidance_rate_loads_with_the_keepup_defaults(
+        tmp_path: Path) -> None:
+    """guidance.rate_hz may be 1 (its documented range is 1..20); a file that sets nothing
+    under keepup must still load, since the user wrote no keepup value to fix."""
+    cfg = load_service_config(write(tmp_path, BASE + "guidance: {rate_hz: 1}\n"))
+    assert cfg.keepup.max_target_interval_s > 1.0 / cfg.guidance.rate_hz
