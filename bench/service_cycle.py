@@ -11,25 +11,30 @@ Two phases:
    at 50 Hz, never opened) and a `CompanionService` built from config/service.yaml the way
    `papf-companion demo` builds it (chart and goals from the scenario, engagement takeover,
    tlog and event log on). Each frame's messages are packed as the vehicle's link packs them
-   and handed to `on_bytes` in one chunk, as a TCP read would bring them; the service's
-   timer runs every half guidance period; what the service sends goes back to the autopilot.
-   The bytes the service received, and when its timer ran, are the stream.
+   and handed to `on_bytes` in one chunk, as a TCP read would bring them; what the service
+   sends goes back to the autopilot. By default the frames end in the simulator's lockstep
+   handshake (a TIMESYNC request after every burst), which the service answers and runs its
+   timers on, as in `papf-companion demo`; with `--timer` they do not, and the service's
+   timer runs every half guidance period instead. The bytes the service received, and when
+   its timer would run, are the stream.
 2. Replay. A fresh service (same config) is fed that stream on a simulated wall clock, and
    the CPU it spends (`time.process_time` around `on_bytes` and `tick`, over the whole
-   voyage) is divided by its guidance cycles. The planner's share is the time inside
+   voyage) is divided by its guidance cycles. The planner's share is the CPU inside
    `papf_companion.planning.plan` (wrapped here, for the measurement only), and the
-   moving-obstacle picture's the time inside `moving_obstacles`. A cycle's CPU covers
+   moving-obstacle picture's the CPU inside `moving_obstacles`. A cycle's CPU covers
    everything between two positions: decoding, the vehicle link, the filter, the contact
-   tracker, the picture, the planner, the target, the tlog and the event log.
+   tracker, the picture, the planner, the target, the lockstep answers, the tlog and the
+   event log. Not covered: the event loop and the socket calls of a real run.
 
 With `--baseline DIR` (a source tree holding another version of `papf_companion`, e.g. one
 exported with `git archive`), both versions replay the same stream side by side, each round
 in a fresh subprocess of each, in alternating order, and their event logs are compared
-record by record (apart from `wall_time_s`).
+record by record (apart from `wall_time_s`). A version that cannot join lockstep replays a
+lockstep stream on its timer (its event log is then not comparable).
 
     .venv/bin/python bench/service_cycle.py                  # table
     .venv/bin/python bench/service_cycle.py --json           # one JSON object
-    .venv/bin/python bench/service_cycle.py --baseline /tmp/base --repeats 5
+    .venv/bin/python bench/service_cycle.py --timer --baseline /tmp/base --repeats 5
     .venv/bin/python bench/service_cycle.py --profile out/cycle.prof   # plus a cProfile table
 """
 
@@ -228,7 +233,7 @@ def record(scenario_path: Path, max_sim_s: float, work: Path, lockstep: bool
             records.append((t, b""))
             if not lockstep:
                 svc.tick()
-        if sink.sent:
+        while sink.sent:  # the simulator answers within the frame, as sitl-boat does
             c0 = time.process_time()
             now = sim.world.time_s
             for msg in vehicle_codec.decode(b"".join(sink.sent)):
@@ -445,6 +450,9 @@ def print_table(doc: dict[str, Any]) -> None:
             else f"{cmp['differing']} of {cmp['records'][1]} records differ (wall_time_s aside)"
         print(f"speed-up of the service cycle: {doc['speedup']:.2f}x; event logs: {same}")
     mode = "lockstep handshake" if doc["stream_lockstep"] else "service timer"
+    if doc["sim_cpu_ms_per_sim_s"] is None:
+        print(f"stream: {mode} (replayed from a file: the simulator's cost is not known)")
+        return
     print(f"stream: {mode}; simulator in process (no sockets): "
           f"{doc['sim_cpu_ms_per_sim_s']:.2f} ms CPU per simulated s; both in one process: "
           f"{doc['in_process_sim_s_per_cpu_s']:.0f} simulated s per CPU s, the bound on a "
@@ -481,7 +489,7 @@ def main(argv: list[str] | None = None) -> int:
         work = Path(tmp)
         if args.stream is not None:
             stream = load_stream(args.stream)
-            rec = {"sim_s": stream.sim_s, "sim_cpu_s": math.nan, "finished": True}
+            rec = {"sim_s": stream.sim_s, "sim_cpu_s": None, "finished": True}
         else:
             lockstep = not args.timer and supports_lockstep()
             rec = record(args.scenario, args.max_sim_s, work, lockstep)
@@ -510,9 +518,11 @@ def main(argv: list[str] | None = None) -> int:
             doc["events_compared"] = compare_events(
                 Path(base[0]["events_path"]), Path(this[0]["events_path"])) \
                 if this[0]["lockstep"] == base[0]["lockstep"] else None
-        sim_ms = 1e3 * rec["sim_cpu_s"] / rec["sim_s"] if rec["sim_s"] else math.nan
-        doc["sim_cpu_ms_per_sim_s"] = round(sim_ms, 3)
-        doc["in_process_sim_s_per_cpu_s"] = round(
+        # the simulator's own cost is known only when this run recorded the stream
+        sim_ms = 1e3 * rec["sim_cpu_s"] / rec["sim_s"] \
+            if rec["sim_cpu_s"] is not None and rec["sim_s"] else None
+        doc["sim_cpu_ms_per_sim_s"] = None if sim_ms is None else round(sim_ms, 3)
+        doc["in_process_sim_s_per_cpu_s"] = None if sim_ms is None else round(
             1e3 / (sim_ms + doc["this"]["service_cpu_ms_per_sim_s"]), 1)
         doc["target_sim_s_per_wall_s"] = TARGET_SIM_S_PER_WALL_S
         doc["cpu_count"] = os.cpu_count()

@@ -9,7 +9,7 @@ component is dropped, and local points map to the surface point below them.
 Arrays go through pymap3d itself. Single points, which the service converts for every fix,
 AIS report and logged estimate, go through the same formulas written out for floats below
 (`_ecef`, `_geodetic`): pymap3d runs even one point through numpy arrays and masks, which
-costs 10 to 100 times the arithmetic. Each operation is pymap3d's, in its order, with numpy's
+costs 5 to 30 times the arithmetic. Each operation is pymap3d's, in its order, with numpy's
 `hypot` (the C library's; Python's own rounds differently), so the two agree to the last bit
 wherever numpy's trigonometry is the C library's (tests/unit/estimation/test_geodesy.py).
 """

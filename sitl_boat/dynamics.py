@@ -60,8 +60,8 @@ class BoatParams:
     _c1: float = field(init=False, repr=False, compare=False)
     _c2: float = field(init=False, repr=False, compare=False)
     _step_c2: float = field(init=False, repr=False, compare=False)
-    """c2 as :func:`step` has always computed it (U * U rather than U ** 2, which can differ
-    in the last bit)."""
+    """c2 as :func:`step` computes it: with U * U, which can differ from the property's U ** 2
+    in the last bit."""
     _reverse_top_mps: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

@@ -37,6 +37,8 @@ from sitl_boat.world import World
 DEFAULT_PHYSICS_HZ = 50.0
 AIS_POLL_PERIOD_S = 0.1
 BOOT_TIME_MAX_S = 3600.0
+IDLE_POLL_FRAMES = 5
+"""Lockstep: with no answer owed, input is looked for every this many frames."""
 
 
 @dataclass
@@ -279,7 +281,10 @@ class Simulation:
         still (all joined clients have left, or a stop was asked for)."""
         ls = self.lockstep
         assert ls is not None
-        self._handle(self.hub.poll(0.0))
+        # Nothing owed: only a client that was not asked can have spoken, and lockstep makes
+        # no promise about when that is heard, so look every few frames, not every frame.
+        if ls.owing() or self.frames % IDLE_POLL_FRAMES == 0:
+            self._handle(self.hub.poll(0.0))
         while not self._stop:
             if ls.holding:
                 self._handle(self.hub.poll(0.05))

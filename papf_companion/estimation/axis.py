@@ -5,7 +5,8 @@ models whose axes never couple: F, Q and H act per axis and R is diagonal, so a 
 (x, vx, y, vy) filter started from a diagonal covariance is two independent 2-state filters,
 exactly. Written out for two states, a predict or an update is a dozen float operations;
 the general matrix code (filterpy's `KalmanFilter`, numpy's `inv` on 2x2 and 4x4 arrays)
-costs tens of microseconds a call in array set-up, and the service runs several a message.
+costs tens of microseconds a call in array set-up, and the service makes several calls for
+every message it receives.
 
 The equations are filterpy's: P = F P F' + Q; K = P H' inv(S); the Joseph form
 P = (I - K H) P (I - K H)' + K R K' (stable for any gain). tests/unit/estimation/test_axis.py
@@ -26,11 +27,6 @@ class RateAxis:
         self.a = value_var
         self.b = 0.0
         self.c = rate_var
-
-    def copy(self) -> RateAxis:
-        out = RateAxis(self.value, self.rate, self.a, self.c)
-        out.b = self.b
-        return out
 
     def predicted(self, dt_s: float, q_aa: float, q_ab: float, q_bb: float
                   ) -> tuple[float, float, float, float, float]:

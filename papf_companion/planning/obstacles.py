@@ -133,7 +133,7 @@ class ObstacleSet:
             n, k = corners.shape[0], corners.shape[1]
             if n != len(polys) or corners.shape[2:] != (2,):
                 raise ValueError(f"corners must be ({len(polys)}, K, 2), got {corners.shape}")
-            self._vertices = corners.reshape(n * k, 2)
+            self._vertices = np.array(corners, dtype=float).reshape(n * k, 2)  # our own copy
             self._counts = np.full(n, k, dtype=np.intp)
             self._starts = np.arange(0, n * k, k, dtype=np.intp)
             nxt = np.arange(1, n * k + 1)

@@ -732,8 +732,7 @@ class Autopilot:
 
 
 _MANUAL_IDLE = ControlTarget("manual", throttle=0.0, steering=0.0)
-# hashed once: a tuple of enum members built and compared in each frame costs more than the
-# mode logic itself
+# one hashed lookup per frame instead of building a tuple of enum members and comparing each
 _STOPPED_MODES = frozenset({Mode.HOLD, Mode.INITIALISING})
 _MANUAL_MODES = frozenset({Mode.MANUAL, Mode.ACRO, Mode.STEERING, Mode.SIMPLE})
 

@@ -125,3 +125,27 @@ def test_invalid_polygon_is_rejected_with_its_name() -> None:
     bowtie = shapely.Polygon([(0, 0), (10, 10), (10, 0), (0, 10)])
     with pytest.raises(ValueError, match=r"'reef'.*not a valid polygon"):
         ObstacleSet([bowtie], ["reef"])
+
+
+def test_a_set_built_from_valid_polygons_answers_as_a_checked_one() -> None:
+    """`from_valid` (the moving footprints' constructor: no checks, not prepared, vertices
+    from the corners given) queries exactly as the checking constructor's set."""
+    from papf_companion.planning.moving import footprint_corners, keep_out_polygons
+
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        n = int(rng.integers(1, 6))
+        corners = np.stack([footprint_corners(
+            *rng.uniform(-200.0, 200.0, 2), None if rng.random() < 0.2 else rng.uniform(-4, 4),
+            *rng.uniform(2.0, 40.0, 2), rng.uniform(0.0, 15.0)) for _ in range(n)])
+        names = [f"c{i}" for i in range(n)]
+        rects = list(shapely.polygons(corners))
+        hulls = keep_out_polygons(corners, rng.uniform(-100.0, 100.0, (n, 2)))
+        for checked, fast in ((ObstacleSet(rects, names), ObstacleSet.from_valid(rects, names,
+                                                                                 corners)),
+                              (ObstacleSet(hulls, names), ObstacleSet.from_valid(hulls, names))):
+            assert fast.names == checked.names
+            for x, y in rng.uniform(-300.0, 300.0, (20, 2)):
+                for got, want in zip(fast.query_arrays(x, y), checked.query_arrays(x, y),
+                                     strict=True):
+                    assert got.dtype == want.dtype and np.array_equal(got, want)
