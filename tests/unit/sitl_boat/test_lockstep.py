@@ -327,10 +327,9 @@ def test_lockstep_wait_goes_on_at_once_when_the_answer_is_in(sim: Simulation) ->
     token = ls.clients[7].owed_token
     assert token is not None
     sim.hub._pending.append(LinkEvent("data", 7, gcs.timesync_encode(1, token).pack(gcs)))
-    t0 = time.monotonic()
+    ls.timeout_s = 60.0  # a wait for the budget would show as a late event or a hang
     assert sim._lockstep_wait() is True
-    assert time.monotonic() - t0 < 0.04  # well inside the 0.05 s budget
-    assert ls.late_events == []
+    assert ls.late_events == [] and ls.clients[7].owed_token is None
 
 
 def test_lockstep_wait_goes_on_without_a_silent_client_after_the_budget(
@@ -373,10 +372,9 @@ def test_while_every_client_is_late_time_runs_at_the_real_rate(sim: Simulation) 
     assert time.monotonic() - t0 >= 5 * sim.dt_s  # a frame per dt of wall time
     # it answers: waited for again, and frames run back to back
     sim.hub._pending.append(LinkEvent("data", 7, gcs.timesync_encode(1, token).pack(gcs)))
-    t0 = time.monotonic()
     for _ in range(6):
         assert sim._lockstep_wait() is True
-    assert time.monotonic() - t0 < 3 * sim.dt_s
+        assert sim._late_clock is None  # not paced: back to back
     assert not ls.clients[7].late and len(ls.late_events) == 1
 
 
