@@ -71,7 +71,6 @@ BOOT_S = 120.0
 """Vehicle time of the first cycle: the autopilot has been up for two minutes."""
 OWN_SPEED_MPS = 2.0
 WP_SPEED_MPS = 2.0
-GUID_TIMEOUT_S = 3.0
 HEARTBEAT_EVERY_CYCLES = 5
 PREROLL_CYCLES = 25
 """Periods of telemetry in HOLD before the operator selects GUIDED: the service has read its
@@ -242,7 +241,8 @@ class Autopilot:
         if kind == "PARAM_REQUEST_READ":
             name = msg.param_id.split("\x00", 1)[0] if isinstance(msg.param_id, str) else \
                 msg.param_id.decode("ascii", "replace").split("\x00", 1)[0]
-            values = {"WP_SPEED": WP_SPEED_MPS, "GUID_TIMEOUT": GUID_TIMEOUT_S}
+            # a Rover has no GUID_TIMEOUT (its guided timeout is fixed): no answer for it
+            values = {"WP_SPEED": WP_SPEED_MPS}
             if name not in values:
                 return b""
             return self.pack(mavlink.MAVLink_param_value_message(

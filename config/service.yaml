@@ -35,14 +35,19 @@ telemetry:                       # rates requested with SET_MESSAGE_INTERVAL (ve
 
 guidance:
   rate_hz: 5.0                   # guidance cycles per vehicle second (1..20); keep the period
-                                 # well inside the autopilot's GUID_TIMEOUT
+                                 # well inside the autopilot's guided timeout (Rover: 3 s)
   command: attitude              # attitude: SET_ATTITUDE_TARGET heading + thrust (speed /
                                  # WP_SPEED); velocity: SET_POSITION_TARGET_GLOBAL_INT
                                  # velocity + yaw
   engagement: wait               # wait: guide only while the operator has GUIDED + armed;
-                                 # takeover: set GUIDED (and arm) once by itself
+                                 # takeover: set GUIDED (and arm) by itself once the vehicle
+                                 # reports itself ready (EKF, pre-arm checks)
   arm: true                      # under takeover, arm as well
-  at_last_goal: hold             # hold: request HOLD at the last goal; none: just stop
+  arm_attempts: 5                # refused arms (vehicle ready) before arming is the operator's
+  arm_retry_s: 2.0               # wait after a refused arm (vehicle time), doubling ...
+  arm_retry_max_s: 30.0          # ... up to this
+  at_last_goal: hold             # hold: request HOLD at the last goal (awaited before an
+                                 # --exit-when-done exit); none: just stop
   on_exit: hold                  # on SIGINT/SIGTERM while guiding: hold | none
   on_failsafe: hold              # stale data or a planner failure while guiding: hold | none
   max_estimate_age_s: 1.0        # position older than this stops the steering

@@ -58,8 +58,7 @@ boat:                            # own-ship model; every key optional (defaults:
   beam_m: 1.0                    # hull beam for the truth hull, 0.1..20 m
 
 params:                          # autopilot parameter overrides, NAME: number (passed through)
-  WP_SPEED: 2.0                  # m/s
-  GUID_TIMEOUT: 3.0              # s
+  WP_SPEED: 2.0                  # m/s; the firmware's default (ArduPilot's SITL files set 5)
 
 truth:
   rate_hz: 2.0                   # truth state records per simulated second, 0<..100 Hz (default 2)

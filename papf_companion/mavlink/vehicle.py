@@ -44,6 +44,10 @@ and ends with a shorter (NUL-terminated) chunk."""
 STATUSTEXT_CHUNK_TIMEOUT_S = 2.0
 STATUSTEXT_HISTORY = 100
 UINT32_HALF_MS = 1 << 31
+EKF_POSITION_NEEDED = (mavlink.EKF_ATTITUDE | mavlink.EKF_VELOCITY_HORIZ
+                       | mavlink.EKF_POS_HORIZ_ABS)
+"""EKF_STATUS_REPORT flags a Rover needs before GUIDED and arming can work: attitude,
+horizontal velocity and an absolute horizontal position (not constant-position mode)."""
 
 
 def _positive(name: str, value: float) -> float:
@@ -71,6 +75,28 @@ def _text(value: Any) -> str:
     return str(value).split("\x00", 1)[0]
 
 
+@dataclass(frozen=True, slots=True)
+class Readiness:
+    """Whether the autopilot reports itself able to arm and navigate now.
+
+    ``ready`` is None while it has reported neither EKF_STATUS_REPORT nor the SYS_STATUS
+    pre-arm bit (an autopilot that sends neither can only be asked).
+    """
+
+    ready: bool | None
+    reason: str
+
+
+def ekf_problem(flags: int) -> str | None:
+    """Why these EKF_STATUS_REPORT flags cannot navigate, or None when they can."""
+    if flags & mavlink.EKF_UNINITIALIZED:
+        return "EKF not initialised"
+    missing = EKF_POSITION_NEEDED & ~flags
+    if missing or flags & mavlink.EKF_CONST_POS_MODE:
+        return f"EKF has no absolute position yet (EKF_STATUS_REPORT flags {flags})"
+    return None
+
+
 @dataclass(slots=True)
 class _PendingCommand:
     msg: Any
@@ -81,6 +107,7 @@ class _PendingCommand:
 
 @dataclass(slots=True)
 class _PendingParam:
+    retries: int
     sent_s: float | None = None
     sends: int = 0
 
@@ -127,6 +154,10 @@ class VehicleLink:
         self.vehicle_type: int | None = None
         self.time_boot_ms: int | None = None
         self.params: dict[str, float] = {}
+        self.ekf_flags: int | None = None
+        """The newest EKF_STATUS_REPORT.flags (None until one arrives)."""
+        self.prearm_ok: bool | None = None
+        """SYS_STATUS's pre-arm check bit (None until a SYS_STATUS that carries it)."""
         self.statustexts: deque[StatusText] = deque(maxlen=STATUSTEXT_HISTORY)
         self.counters: Counter[str] = Counter()
         """``other_source`` (not the autopilot), ``ack_not_for_us``, ``ack_unexpected``."""
@@ -150,6 +181,22 @@ class VehicleLink:
     def pending_params(self) -> tuple[str, ...]:
         return tuple(self._params)
 
+    def readiness(self) -> Readiness:
+        """What the autopilot's own reports say about arming now: the EKF flags and the
+        pre-arm check bit ArduPilot keeps in SYS_STATUS (healthy while armed)."""
+        reasons = []
+        if self.ekf_flags is not None:
+            problem = ekf_problem(self.ekf_flags)
+            if problem is not None:
+                reasons.append(problem)
+        if self.prearm_ok is False:
+            reasons.append("pre-arm checks failing (SYS_STATUS)")
+        if reasons:
+            return Readiness(False, "; ".join(reasons))
+        if self.ekf_flags is None and self.prearm_ok is None:
+            return Readiness(None, "no EKF_STATUS_REPORT or SYS_STATUS pre-arm report")
+        return Readiness(True, "ready to arm")
+
     # -- input --------------------------------------------------------------------------------
     def on_message(self, msg: Any, now_s: float) -> list[Event]:
         """Update the state from one decoded message; the events it caused."""
@@ -172,6 +219,12 @@ class VehicleLink:
             events.append(ParamReceived(name, value))
         elif kind == "STATUSTEXT":
             events += self._on_statustext(msg, now_s)
+        elif kind == "EKF_STATUS_REPORT":
+            self.ekf_flags = int(msg.flags)
+        elif kind == "SYS_STATUS" and (msg.onboard_control_sensors_present
+                                       & mavlink.MAV_SYS_STATUS_PREARM_CHECK):
+            self.prearm_ok = bool(msg.onboard_control_sensors_health
+                                  & mavlink.MAV_SYS_STATUS_PREARM_CHECK)
         return events
 
     def _is_autopilot(self, msg: Any, source: tuple[int, int]) -> bool:
@@ -218,6 +271,7 @@ class VehicleLink:
         back_ms = last - boot_ms
         # a jump back of about 2**32 ms is the uint32 wrapping after 49.7 days, not a reboot
         if self.reboot_threshold_ms < back_ms < UINT32_HALF_MS:
+            self.ekf_flags = self.prearm_ok = None  # the new boot reports afresh
             return [VehicleRebooted()]
         return []
 
@@ -275,16 +329,20 @@ class VehicleLink:
         self._commands[msg.command] = _PendingCommand(msg, now_s)
         return [msg]
 
-    def request_params(self, names: list[str] | tuple[str, ...], now_s: float) -> list[Any]:
+    def request_params(self, names: list[str] | tuple[str, ...], now_s: float, *,
+                       retries: int | None = None) -> list[Any]:
         """Read parameters by name; ``tick`` re-requests those that have not arrived.
 
         Before the autopilot is known the requests wait; while the link is down no attempt
-        is spent. Values land in ``params`` with a ParamReceived each.
+        is spent. Values land in ``params`` with a ParamReceived each. ``retries`` (default
+        ``param_retries``) 0 asks once: for a parameter the firmware may not have at all,
+        where silence is the answer and re-asking only loads the link.
         """
         now_s = _check_now(now_s)
+        retries = self.param_retries if retries is None else _retries("retries", retries)
         checked = [messages.check_param_name(name) for name in names]
         for name in checked:
-            self._params[name] = _PendingParam()
+            self._params[name] = _PendingParam(retries)
         return self._param_requests(now_s, checked)[1]
 
     def tick(self, now_s: float) -> tuple[list[Event], list[Any]]:
@@ -350,7 +408,7 @@ class VehicleLink:
                 continue
             if pending.sent_s is not None and now_s - pending.sent_s < self.param_timeout_s:
                 continue
-            if pending.sends > self.param_retries:
+            if pending.sends > pending.retries:
                 del self._params[name]
                 events.append(ParamRequestFailed(name, pending.sends))
                 continue

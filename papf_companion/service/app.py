@@ -32,7 +32,13 @@ from papf_companion.estimation.decode import (
 from papf_companion.estimation.ownship import OwnShipFilter, OwnShipFilterParams
 from papf_companion.estimation.samples import Rejected
 from papf_companion.geodesy import LocalFrame
-from papf_companion.guidance.engagement import BOOTING, GUIDED, HOLD, EngagementPolicy
+from papf_companion.guidance.engagement import (
+    BOOTING,
+    GUIDED,
+    HOLD,
+    ArmRetry,
+    EngagementPolicy,
+)
 from papf_companion.guidance.goals import GoalQueue
 from papf_companion.guidance.safety import SafetyLayer
 from papf_companion.mavlink import events as ev
@@ -59,27 +65,56 @@ MSG_VFR_HUD = 74
 MSG_GPS_RAW_INT = 24
 MSG_AIS_VESSEL = 301
 MSG_HOME_POSITION = 242
+MSG_SYS_STATUS = 1
+MSG_EKF_STATUS_REPORT = 193
+# MAV_CMD ids whose results the service acts on
+CMD_DO_SET_MODE = 176
+CMD_COMPONENT_ARM_DISARM = 400
+CMD_SET_MESSAGE_INTERVAL = 511
 # REQUEST_DATA_STREAM fallback: the stream group (MAV_DATA_STREAM_*) carrying each message.
 # AIS_VESSEL has no standard group (ArduPilot sends it in its ADSB group): no fallback.
 STREAM_OF_MESSAGE = {
-    MSG_GLOBAL_POSITION_INT: (6, "position_rate_hz"),  # POSITION
-    MSG_ATTITUDE: (10, "attitude_rate_hz"),  # EXTRA1
-    MSG_VFR_HUD: (11, "vfr_hud_rate_hz"),  # EXTRA2
-    MSG_GPS_RAW_INT: (2, "gps_raw_rate_hz"),  # EXTENDED_STATUS
+    MSG_GLOBAL_POSITION_INT: 6,  # POSITION
+    MSG_ATTITUDE: 10,  # EXTRA1
+    MSG_VFR_HUD: 11,  # EXTRA2
+    MSG_GPS_RAW_INT: 2,  # EXTENDED_STATUS
+    MSG_SYS_STATUS: 2,  # EXTENDED_STATUS
+    MSG_EKF_STATUS_REPORT: 12,  # EXTRA3
 }
-PARAMS_NEEDED = ("WP_SPEED", "GUID_TIMEOUT")
+READINESS_RATE_HZ = 1.0
+"""EKF_STATUS_REPORT rate under takeover: what says when the vehicle can arm."""
+PARAMS_NEEDED = ("WP_SPEED",)
+PARAMS_OPTIONAL = ("GUID_TIMEOUT",)
+"""Asked for once: Copter has GUID_TIMEOUT, Rover's guided timeout is fixed in firmware."""
 CYCLE_GATE = 0.8
 """A position report starts a cycle once this fraction of a period has passed."""
 EXIT_LINGER_S = 2.0
-"""Vehicle seconds the service stays on the link after deciding to stop, so a HOLD it asked
-for takes effect while it still watches (in lockstep: the simulator runs that long more)."""
+"""Lockstep: vehicle seconds the service keeps answering after deciding to stop, so a HOLD it
+asked for takes effect while it still watches (the simulator runs that long more). In every
+clock mode it also stays until that HOLD is confirmed (see _may_leave)."""
 LOCKSTEP_MISSING_S = 2.0
 """Lockstep: vehicle seconds of telemetry without a TIMESYNC request before the service says
 the vehicle is not in lockstep and runs its timers on the telemetry instead."""
 DEFAULT_GUID_TIMEOUT_S = 3.0
-"""ArduRover's GUID_TIMEOUT default, used until the vehicle has told us its own."""
+"""ArduRover's guided timeout (fixed in its firmware; it has no GUID_TIMEOUT parameter), used
+unless the vehicle has a GUID_TIMEOUT parameter of its own."""
+READINESS_REPORT_WAIT_S = 5.0
+"""Takeover: vehicle seconds after the link comes up to wait for EKF_STATUS_REPORT or the
+SYS_STATUS pre-arm bit before asking an autopilot that reports neither."""
+ARM_REFUSAL_PREFIXES = ("PreArm:", "Arm:")
+"""ArduPilot's STATUSTEXT prefixes for a failed pre-arm check and for a refused arm."""
 BEHIND_EVENTS_LOGGED = 20
 """`behind` events logged one by one; after that every 100th (all are counted)."""
+
+
+@dataclass
+class _HoldWait:
+    """A HOLD we asked for, until the vehicle has acknowledged it and its heartbeat shows it
+    (or `deadline_s` of vehicle time passes): leaving before that can lose it."""
+
+    deadline_s: float
+    acked: bool = False
+    refused: bool = False
 
 
 @dataclass
@@ -144,7 +179,15 @@ class CompanionService:
         self.log_dir = log_dir
         self.tlog = TlogWriter(log_dir / "companion.tlog") if (log_dir and cfg.logs.tlog) else None
         self.events = EventLog(log_dir / "events.jsonl" if (log_dir and cfg.logs.events) else None)
-        self.engagement = EngagementPolicy(cfg.guidance.engagement, cfg.guidance.arm)
+        g = cfg.guidance
+        self.engagement = EngagementPolicy(g.engagement, g.arm, ArmRetry(
+            g.arm_attempts, g.arm_retry_s, g.arm_retry_max_s))
+        self._link_up_s: float | None = None
+        self._readiness_reason: str | None = None
+        self._arm_refusals: set[str] = set()
+        self._last_arm_refusal = ""
+        self._guid_timeout_logged: tuple[float, str] | None = None
+        self._hold_wait: _HoldWait | None = None
         self.safety = SafetyLayer(cfg.guidance.on_failsafe == "hold",
                                   cfg.guidance.max_estimate_age_s)
         self.moving_params = MovingParams(**cfg.contacts)
@@ -166,7 +209,7 @@ class CompanionService:
         self._last_heartbeat_s = -math.inf
         self._last_estimate_log_s = -math.inf
         self._interval_queue: list[tuple[int, float]] = []
-        self._interval_current: int | None = None
+        self._interval_current: tuple[int, float] | None = None
         self._done = asyncio.Event()
         self._guid_timeout_warned = False
         self._rejected_counts: dict[str, int] = {}
@@ -437,7 +480,7 @@ class CompanionService:
                     self._rebase(step)
             now = self.now_s()
             self._last_timesync_s = now
-            if self._release_at_s is not None and now >= self._release_at_s:
+            if self._release_at_s is not None and self._may_leave(now):
                 self._cycle_pending = False
                 return
             self._run_pending_cycle()
@@ -477,6 +520,11 @@ class CompanionService:
         self._last_estimate_log_s += step_s
         if self.link.last_heartbeat_s is not None:
             self.link.last_heartbeat_s += step_s
+        if self._link_up_s is not None:
+            self._link_up_s += step_s
+        if self._hold_wait is not None:
+            self._hold_wait.deadline_s += step_s
+        self.engagement.rebase(step_s)
 
     def _sample_time(self, msg: Any) -> float:
         """When a sample was measured, on the vehicle's clock: its own time_boot_ms, else the
@@ -581,19 +629,29 @@ class CompanionService:
         elif isinstance(event, ev.CommandResult):
             self._event("command_result", command=event.command, result=event.result,
                         accepted=event.accepted, timed_out=event.timed_out)
-            if event.command == 511:
+            if event.command == CMD_SET_MESSAGE_INTERVAL:
                 self._interval_result(event.accepted, now)
+            elif event.command == CMD_COMPONENT_ARM_DISARM:
+                self._arm_result(event, now)
+            elif event.command == CMD_DO_SET_MODE and self._hold_wait:
+                self._hold_wait.acked = event.accepted
+                self._hold_wait.refused = not event.accepted and not event.timed_out
         elif isinstance(event, ev.ParamReceived):
             self._event("param", name=event.name, value=event.value)
             if event.name == "GUID_TIMEOUT":
-                self._check_guid_timeout(event.value)
+                self._log_guid_timeout()
             if event.name == "WP_SPEED":
                 self._wp_speed_warned = False
         elif isinstance(event, ev.ParamRequestFailed):
-            self._event("warning", text=f"parameter {event.name} not received after "
-                                        f"{event.attempts} requests")
+            if event.name == "GUID_TIMEOUT":
+                self._log_guid_timeout()  # Rover: none; its timeout is fixed in firmware
+            else:
+                self._event("warning", text=f"parameter {event.name} not received after "
+                                            f"{event.attempts} requests")
         elif isinstance(event, ev.StatusText):
             self._event("statustext", severity=event.severity, text=event.text)
+            if event.text.startswith(ARM_REFUSAL_PREFIXES):
+                self._arm_refusal(event.text)
         elif isinstance(event, ev.VehicleRebooted):
             self._event("vehicle_rebooted")
             # Everything timed on the old boot clock is void: filters and tracks start over.
@@ -613,12 +671,18 @@ class CompanionService:
                   (MSG_VFR_HUD, t.vfr_hud_rate_hz), (MSG_GPS_RAW_INT, t.gps_raw_rate_hz)]
         if t.ais:
             wanted.append((MSG_AIS_VESSEL, t.ais_rate_hz))
+        if self.engagement.policy == "takeover":
+            # what says when the vehicle can arm; SYS_STATUS shares GPS_RAW_INT's stream group
+            wanted += [(MSG_SYS_STATUS, t.gps_raw_rate_hz),
+                       (MSG_EKF_STATUS_REPORT, READINESS_RATE_HZ)]
+        self._link_up_s = now
         # One request at a time: an ack names only the command, so the next waits for it.
         self._interval_queue = list(wanted)
         self._interval_current = None
         self._next_interval(now)
         self._send(mm.command_long(ts, tc, 512, MSG_HOME_POSITION))
         self._send_all(self.link.request_params(list(PARAMS_NEEDED), now))
+        self._send_all(self.link.request_params(list(PARAMS_OPTIONAL), now, retries=0))
         if self.cfg.goals.source == "mission":
             self.mission = MissionDownload(ts, tc, system_id=self.cfg.connection.source_system,
                                            component_id=self.cfg.connection.source_component)
@@ -631,36 +695,52 @@ class CompanionService:
             self._interval_current = None
             return
         msg_id, rate = self._interval_queue.pop(0)
-        self._interval_current = msg_id
+        self._interval_current = (msg_id, rate)
         self._send_all(self.link.send_command(mm.set_message_interval(ts, tc, msg_id, rate), now))
 
     def _interval_result(self, accepted: bool, now: float) -> None:
         """SET_MESSAGE_INTERVAL answered (or timed out): fall back for that message only."""
-        msg_id = self._interval_current
-        if msg_id is not None and not accepted:
-            self._request_stream_fallback(msg_id)
+        current = self._interval_current
+        if current is not None and not accepted:
+            self._request_stream_fallback(*current)
         self._next_interval(now)
 
-    def _request_stream_fallback(self, msg_id: int) -> None:
+    def _request_stream_fallback(self, msg_id: int, rate_hz: float) -> None:
         """REQUEST_DATA_STREAM for the group that carries `msg_id` (older firmware)."""
         ts, tc = self.link.target_system, self.link.target_component
         if ts is None or tc is None:
             return
-        group = STREAM_OF_MESSAGE.get(msg_id)
-        if group is None:
+        stream_id = STREAM_OF_MESSAGE.get(msg_id)
+        if stream_id is None:
             self._event("warning", text=f"message {msg_id} could not be requested: the "
                                         "autopilot refused SET_MESSAGE_INTERVAL for it")
             return
-        stream_id, key = group
-        self._send(mm.request_data_stream(ts, tc, stream_id, getattr(self.cfg.telemetry, key)))
+        self._send(mm.request_data_stream(ts, tc, stream_id, rate_hz))
         self._event("telemetry", fallback="REQUEST_DATA_STREAM", message_id=msg_id,
                     stream_id=stream_id)
+
+    def _log_guid_timeout(self) -> None:
+        """Say which guided timeout the service works with, and where it came from (once
+        per change): the vehicle's GUID_TIMEOUT parameter where it has one, else Rover's
+        fixed 3 s."""
+        value = self.link.params.get("GUID_TIMEOUT")
+        timeout_s = self._guid_timeout_s()
+        if value is None:
+            source = "fixed in firmware: the vehicle has no GUID_TIMEOUT parameter"
+        elif timeout_s == value:
+            source = "GUID_TIMEOUT parameter"
+        else:
+            source = f"default: GUID_TIMEOUT is {value!r}"
+        if self._guid_timeout_logged != (timeout_s, source):
+            self._guid_timeout_logged = (timeout_s, source)
+            self._event("guid_timeout", timeout_s=timeout_s, source=source)
+        self._check_guid_timeout(timeout_s)
 
     def _check_guid_timeout(self, guid_timeout_s: float) -> None:
         if self._period_s > guid_timeout_s / 3 and not self._guid_timeout_warned:
             self._guid_timeout_warned = True
             self._event("warning", text=f"guidance period {self._period_s:g} s is not well "
-                                        f"inside GUID_TIMEOUT {guid_timeout_s:g} s")
+                                        f"inside the guided timeout {guid_timeout_s:g} s")
 
     def _check_mission(self, now: float) -> None:
         m = self.mission
@@ -764,7 +844,8 @@ class CompanionService:
         wp_speed_known = self._wp_speed() is not None
         ready = not cause and goal is not None and wp_speed_known
         decision = self.engagement.decide(st.mode, st.armed, now, ready,
-                                          failsafe=bool(self.safety.cause))
+                                          failsafe=bool(self.safety.cause),
+                                          vehicle_ready=self._vehicle_ready(now))
         self._request(decision, now)
         if not decision.steer or goal is None or st.finished or not wp_speed_known:
             st.engaged = False
@@ -931,8 +1012,32 @@ class CompanionService:
         if ts is None or tc is None or not self.link.connected:
             return
         self.engagement.note_request(HOLD, now)
+        self._hold_wait = _HoldWait(now + self._hold_confirm_s())
         self._send_all(self.link.send_command(mm.set_mode(ts, tc, mm.mode_number(HOLD)), now))
         self._event("request", mode=HOLD, reason=why)
+
+    def _hold_confirm_s(self) -> float:
+        """How long (vehicle time) a HOLD is waited for: the command's whole resend policy,
+        and at least the exit linger."""
+        c = self.cfg.connection
+        return max(EXIT_LINGER_S, c.command_timeout_s * (c.command_retries + 1))
+
+    def _hold_settled(self, now: float) -> bool:
+        """No HOLD of ours is in doubt: none asked for, acknowledged and shown in the
+        heartbeat (or the vehicle left GUIDED otherwise), refused, or given up on."""
+        w = self._hold_wait
+        if w is None or w.refused or now >= w.deadline_s:
+            return True
+        return w.acked and self.link.mode_name != GUIDED
+
+    def _may_leave(self, now: float) -> bool:
+        """Stopping: whether the service may go. In lockstep not before the release time
+        (the simulator then stops at the same frame in every run); in every clock mode not
+        while a HOLD is unconfirmed, since a vehicle drops what a closed link still held."""
+        if self.cfg.clock.lockstep and self._release_at_s is not None \
+                and now < self._release_at_s:
+            return False
+        return self._hold_settled(now)
 
     def _request(self, decision: Any, now: float) -> None:
         ts, tc = self.link.target_system, self.link.target_component
@@ -940,12 +1045,55 @@ class CompanionService:
             return
         if decision.request_mode:
             self.engagement.note_request(decision.request_mode, now)
+            self._hold_wait = None  # the pending DO_SET_MODE is this one now
             self._send_all(self.link.send_command(
                 mm.set_mode(ts, tc, mm.mode_number(decision.request_mode)), now))
             self._event("request", mode=decision.request_mode, reason=decision.reason)
         if decision.request_arm:
             self._send_all(self.link.send_command(mm.arm(ts, tc, True), now))
-            self._event("request", arm=True, reason=decision.reason)
+            self._event("request", arm=True, reason=decision.reason,
+                        attempt=decision.arm_attempt, attempts=self.engagement.retry.attempts)
+
+    # --- arming under takeover ------------------------------------------------------------
+    def _vehicle_ready(self, now: float) -> bool | None:
+        """Whether the vehicle reports itself armable (takeover only; None: it reports
+        nothing, so the arm command is the question). A change is logged (`arming`)."""
+        if not self.engagement.taking_over:
+            return True
+        readiness = self.link.readiness()
+        ready, reason = readiness.ready, readiness.reason
+        if ready is None and (self._link_up_s is None
+                              or now - self._link_up_s < READINESS_REPORT_WAIT_S):
+            ready, reason = False, "waiting for the vehicle's first readiness report"
+        if reason != self._readiness_reason:
+            self._readiness_reason = reason
+            state = {True: "ready", False: "not_ready", None: "unknown"}[ready]
+            self._event("arming", state=state, reason=reason)
+        return ready
+
+    def _arm_refusal(self, text: str) -> None:
+        """A "PreArm: ..." or "Arm: ..." STATUSTEXT: while taking over, each text once
+        (ArduPilot repeats failing pre-arm checks every 30 s)."""
+        self._last_arm_refusal = text
+        if self.engagement.taking_over and text not in self._arm_refusals:
+            self._arm_refusals.add(text)
+            self._event("arming", state="refused", text=text)
+
+    def _arm_result(self, result: Any, now: float) -> None:
+        """The answer to an arm command: under takeover a refusal is retried after a
+        back-off, and the last one allowed hands arming to the operator."""
+        p = self.engagement
+        if p.on_arm_result(result.accepted, now):
+            text = (f"takeover: the vehicle refused to arm {p.arm_attempts} times"
+                    f"{': ' + self._last_arm_refusal if self._last_arm_refusal else ''}; "
+                    "no more attempts: arm it and select GUIDED in the ground station")
+            self._event("arming", state="gave_up", attempts=p.arm_attempts,
+                        last_refusal=self._last_arm_refusal or None)
+            print(f"papf-companion: {text}", file=sys.stderr, flush=True)
+        elif not result.accepted and p.policy == "takeover":
+            self._event("arming", state="retry", attempt=p.arm_attempts,
+                        attempts=p.retry.attempts,
+                        retry_in_s=round(p.retry.backoff_s(p.arm_attempts), 3))
 
     def _report(self) -> None:
         if self.progress is not None:
@@ -975,27 +1123,32 @@ class CompanionService:
         return False
 
     async def _shutdown(self) -> None:
-        """Stop (see _begin_stop), give a HOLD a moment to take effect, log the figures."""
-        held = self._begin_stop(self.now_s(), "stop requested")
-        if self.cfg.clock.lockstep:
-            # The simulator runs on only as we answer: wait, in vehicle time, for the
-            # release time (TIMESYNC answers stop there), with a wall cap for a dead link.
-            deadline = self.wall() + self.cfg.clock.silence_grace_s + EXIT_LINGER_S
-            while (self.transport is not None and self._release_at_s is not None
-                   and self.now_s() < self._release_at_s and self.wall() < deadline):
-                await asyncio.sleep(0.005)
-        elif held:
-            # give the HOLD a moment (vehicle time) to be acknowledged
-            deadline = self.wall() + max(0.2, self.clock.wall_interval_s(EXIT_LINGER_S))
-            while self.wall() < deadline and self.link.mode_name != HOLD:
-                await asyncio.sleep(0.02)
-                _, msgs = self.link.tick(self.now_s())  # re-sends an unacknowledged HOLD
-                self._send_all(msgs)
+        """Stop (see _begin_stop), stay until a HOLD is confirmed, log the figures."""
+        self._begin_stop(self.now_s(), "stop requested")
+        lockstep = self.cfg.clock.lockstep
+        # Decided on vehicle time (_may_leave); the wall cap only ends the wait on a dead
+        # link. In lockstep the simulator runs on only as we answer its TIMESYNC requests,
+        # whose handling also re-sends an unacknowledged HOLD.
+        wait_s = max(EXIT_LINGER_S, self._hold_confirm_s())
+        deadline = (self.wall() + self.clock.wall_interval_s(wait_s) + 1.0
+                    + (self.cfg.clock.silence_grace_s if lockstep else 0.0))
+        while (self.transport is not None and self.wall() < deadline
+               and not self._may_leave(self.now_s())):
+            await asyncio.sleep(0.005 if lockstep else 0.02)
+            if not lockstep:
+                self._tick_link(self.now_s())  # the timer stops with a stop request
         self._event("keepup", cycles=self.status.cycles, **self.keepup.summary(),
                     cpu_s=round(time.process_time() - self._cpu_start_s, 3),
                     planner_cpu_s=round(self._planner_cpu_s, 3))
         self._event("stop", goals_reached=self.status.goals_reached,
                     failsafes=len(self.status.failsafe_events))
+
+    def _tick_link(self, now: float) -> None:
+        """The link's own timers alone: command re-sends and their results."""
+        events, msgs = self.link.tick(now)
+        self._send_all(msgs)
+        for event in events:
+            self._on_link_event(event, now)
 
     def _close_logs(self) -> None:
         self.events.close()

@@ -64,7 +64,7 @@ class KeepUpConfig:
     max_target_interval_s: float = 1.0
     """Targets further apart than this while steering are a gap (a `behind` event)."""
     failsafe_gap_fraction: float = 0.5
-    """A gap of this fraction of GUID_TIMEOUT is a failsafe cause: the vehicle is about to
+    """A gap of this fraction of the guided timeout is a failsafe cause: the vehicle is about to
     stop on its own, so the service stops steering and holds rather than race it."""
 
 
@@ -85,6 +85,13 @@ class GuidanceConfig:
     engagement: str = "wait"
     arm: bool = True
     """Under `takeover`, also arm the vehicle (never under `wait`)."""
+    arm_attempts: int = 5
+    """Under `takeover`: arm commands the vehicle may refuse, although it reports itself
+    armable, before the service leaves arming to the operator."""
+    arm_retry_s: float = 2.0
+    """Vehicle seconds after the first refusal before asking again; doubles each time."""
+    arm_retry_max_s: float = 30.0
+    """The longest wait between two arm attempts."""
     at_last_goal: str = "hold"
     on_exit: str = "hold"
     on_failsafe: str = "hold"
@@ -261,6 +268,10 @@ def _guidance(sec: Section | None) -> GuidanceConfig:
         command=sec.text("command", d.command, COMMAND_KINDS),
         engagement=sec.text("engagement", d.engagement, ENGAGEMENTS),
         arm=sec.boolean("arm", d.arm),
+        arm_attempts=sec.integer("arm_attempts", d.arm_attempts, min_value=1, max_value=100),
+        arm_retry_s=sec.number("arm_retry_s", d.arm_retry_s, min_value=0.5, max_value=300.0),
+        arm_retry_max_s=sec.number("arm_retry_max_s", d.arm_retry_max_s, min_value=0.5,
+                                   max_value=3600.0),
         at_last_goal=sec.text("at_last_goal", d.at_last_goal, HOLD_CHOICES),
         on_exit=sec.text("on_exit", d.on_exit, HOLD_CHOICES),
         on_failsafe=sec.text("on_failsafe", d.on_failsafe, HOLD_CHOICES),
@@ -272,6 +283,9 @@ def _guidance(sec: Section | None) -> GuidanceConfig:
                        min_value=1.0, max_value=180.0)
         ),
     )
+    if out.arm_retry_max_s < out.arm_retry_s:
+        sec.fail("arm_retry_max_s", f"{out.arm_retry_max_s:g} s is shorter than arm_retry_s "
+                 f"{out.arm_retry_s:g} s", "make the longest back-off at least the first")
     sec.done()
     return out
 

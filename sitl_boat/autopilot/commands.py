@@ -96,13 +96,13 @@ def handle_command(ap: Autopilot, msg: Any, link: int) -> None:
         result = _dispatch(ap, cmd, link, msg)
     except (ValueError, OverflowError, TypeError):
         result = DENIED
-    # ArduPilot sends the ACK at once and the requested messages on its next send slot;
-    # STATUSTEXTs raised while handling (e.g. "PreArm: ...") go out first
+    # ArduPilot sends the ACK at once; STATUSTEXTs raised while handling (e.g. "Arm: ...",
+    # "Throttle armed") wait in its text queue and the requested messages for the next send
+    # slot, so both follow the ACK (a real ArduRover tlog has "Throttle armed" after it)
     produced = ap.outbox[start:]
     del ap.outbox[start:]
-    ap.outbox.extend(o for o in produced if o.msg.get_type() == "STATUSTEXT")
     _ack(ap, link, msg, cmd.command, result)
-    ap.outbox.extend(o for o in produced if o.msg.get_type() != "STATUSTEXT")
+    ap.outbox.extend(produced)
 
 
 def _as_int(value: float) -> int:
@@ -232,8 +232,12 @@ def _request_message(ap: Autopilot, link: int, msg_id: int) -> int:
 # message handlers
 # ---------------------------------------------------------------------------------------------
 def handle_set_mode(ap: Autopilot, msg: Any, link: int) -> None:
+    start = len(ap.outbox)
     result = set_mode_common(ap, msg.base_mode, msg.custom_mode)
+    produced = ap.outbox[start:]  # e.g. "Flight mode change failed": after the ACK
+    del ap.outbox[start:]
     _ack(ap, link, msg, mavlink.MAVLINK_MSG_ID_SET_MODE, result)
+    ap.outbox.extend(produced)
 
 
 def handle_request_data_stream(ap: Autopilot, msg: Any, link: int) -> None:

@@ -17,7 +17,13 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl_boat.autopilot import commands, guided, telemetry
 from sitl_boat.autopilot.ais import AisSender, AisTable
-from sitl_boat.autopilot.estimate import DEFAULT_EKF_SETTLE_S, Estimator, GpsSample, Location
+from sitl_boat.autopilot.estimate import (
+    DEFAULT_EKF_SETTLE_S,
+    EKF_VELOCITY_HORIZ,
+    Estimator,
+    GpsSample,
+    Location,
+)
 from sitl_boat.autopilot.mission import (
     DO_CHANGE_SPEED,
     NAV_LOITER_UNLIM,
@@ -28,6 +34,7 @@ from sitl_boat.autopilot.mission import (
 )
 from sitl_boat.autopilot.modes import (
     ENTERABLE,
+    NOT_ARMABLE_MODES,
     POSITION_MODES,
     VELOCITY_MODES,
     Mode,
@@ -70,6 +77,19 @@ HEARTBEAT (and STATUSTEXT) meanwhile, and takes no mode change or arming."""
 
 # MIS_DONE_BEHAVE (ModeAuto::DoneBehaviour, Rover/mode.h)
 DONE_HOLD, DONE_LOITER, DONE_ACRO, DONE_MANUAL = 0, 1, 2, 3
+
+GUIDED_TIMEOUT_S = 3.0
+"""ModeGuided::update stops a heading, turn-rate or velocity target 3 s after the last one.
+Rover has no parameter for it (GUID_TIMEOUT is Copter's): the 3000 ms is in the firmware."""
+GUIDED_TIMEOUT_TEXT = "target not received last 3secs, stopping"
+
+# ARMING_CHECK bits (AP_Arming::ArmingChecks) that the emulated checks belong to
+ARMING_CHECK_ALL, ARMING_CHECK_GPS, ARMING_CHECK_PARAMETERS = 1, 8, 32
+PREARM_DISPLAY_PERIOD_S = 30.0
+"""AP_Arming::update repeats failing pre-arm checks as "PreArm: ..." texts this often ..."""
+PREARM_REPORT_AGAIN_S = 4.0
+"""... and sooner, this long after the last display, when the checks have just started to
+fail."""
 
 BUILD_ERRORS = (ValueError, TypeError, OverflowError, ArithmeticError, AttributeError)
 """What a telemetry builder can raise on a nonsense state value (e.g. round(nan))."""
@@ -160,6 +180,18 @@ class Autopilot:
         self.guided_speed_mps: float | None = None
         self.auto_reached_pending: int | None = None
         """A waypoint with a hold time: MISSION_ITEM_REACHED goes out when the hold ends."""
+        self.auto_waiting = False
+        """AUTO was entered before there was an EKF origin: the mission starts with it."""
+        self.smart_rtl_active = False
+        """AP_SmartRTL starts its path when the vehicle arms with a position estimate; SMART_RTL
+        cannot start before that."""
+        self.prearm_ok = False
+        """The pre-arm checks' result at the last 1 Hz update (AP_Notify::flags.pre_arm_check,
+        which SYS_STATUS reports)."""
+        self._prearm_last_result = False
+        self._prearm_report_soon = False
+        self._prearm_last_display_s = 0.0
+        self._arming_update_s = BOOT_INIT_S
         self.mode = Mode.INITIALISING
         self._position_was_ok = False
         self._tick_cache: dict[int, Any] = {}
@@ -167,11 +199,17 @@ class Autopilot:
         self._enter_mode_state(self.mode)
 
     def _boot_mode(self) -> Mode:
-        """INITIAL_MODE if it can start without a position estimate, else MANUAL."""
+        """INITIAL_MODE if it can start at boot (disarmed, so only the mode's own conditions
+        apply: GUIDED can, LOITER, AUTO, RTL and SMART_RTL cannot yet), else MANUAL. The real
+        vehicle stays in INITIALISING when its INITIAL_MODE fails; MANUAL keeps this one
+        usable."""
         initial = int(self.params.get("INITIAL_MODE"))
-        if initial in ENTERABLE and initial not in POSITION_MODES:
-            return Mode(initial)
-        return Mode.MANUAL
+        if initial not in ENTERABLE:
+            return Mode.MANUAL
+        if not self._mode_can_start(Mode(initial)):
+            self.statustext(SEV_WARNING, "Flight mode change failed")
+            return Mode.MANUAL
+        return Mode(initial)
 
     def _finish_boot(self) -> None:
         self.mode = self._boot_mode()
@@ -221,10 +259,6 @@ class Autopilot:
     @property
     def wp_speed_mps(self) -> float:
         return self.params.get("WP_SPEED")
-
-    @property
-    def guid_timeout_s(self) -> float:
-        return max(self.params.get("GUID_TIMEOUT"), 0.1)
 
     def _on_param_changed(self, name: str, value: float) -> None:
         if name == "SIM_EKF_SETTLE_S":
@@ -335,27 +369,56 @@ class Autopilot:
         mode = Mode(number)
         if mode == self.mode:
             return True
-        if mode in POSITION_MODES and not self.est.position_ok:
-            self.statustext(SEV_WARNING, "Flight mode change failed")
-            return False
-        if mode in VELOCITY_MODES and not self.est.position_ok:
-            self.statustext(SEV_WARNING, "Flight mode change failed")
-            return False
-        if mode in (Mode.AUTO, Mode.RTL, Mode.SMART_RTL) and self.home is None:
-            self.statustext(SEV_WARNING, "Flight mode change failed")
-            return False
-        if mode == Mode.AUTO and self.mission.count <= 1:
-            self.statustext(SEV_NOTICE, "No Mission. Can't set AUTO.")
+        if not self._mode_can_start(mode):
             self.statustext(SEV_WARNING, "Flight mode change failed")
             return False
         self.mode = mode
         self._enter_mode_state(mode)
         return True
 
+    def _mode_can_start(self, mode: Mode) -> bool:
+        """Mode::enter, then the mode's own _enter.
+
+        Mode::enter checks the estimate only while armed ("allow switching to any mode if
+        disarmed. We rely on the arming check"): a position for POSITION_MODES
+        (Rover::ekf_position_ok), a velocity (the EKF's horizontal velocity flag, set from its
+        alignment) for VELOCITY_MODES. Then, armed or not: LOITER needs a location (the AHRS
+        has one from the GPS fix on), RTL home, SMART_RTL an EKF origin and the path started at
+        arming, AUTO a mission ("No Mission. Can't set AUTO."). GUIDED always starts: a boat
+        loiters where it is, or holds still while there is no location yet.
+        """
+        est = self.est
+        if self.armed:
+            if mode in POSITION_MODES and not est.position_ok:
+                return False
+            if mode in VELOCITY_MODES and not est.position_ok and \
+                    not est.ekf_flags & EKF_VELOCITY_HORIZ:
+                return False
+        if mode == Mode.LOITER:
+            return self._have_location()
+        if mode == Mode.RTL:
+            return self.home is not None
+        if mode == Mode.SMART_RTL:
+            return est.origin is not None and self.smart_rtl_active
+        if mode == Mode.AUTO and self.mission.count <= 1:
+            self.statustext(SEV_NOTICE, "No Mission. Can't set AUTO.")
+            return False
+        return True
+
+    def _have_location(self) -> bool:
+        """AP_AHRS::get_location succeeds: before the EKF uses the GPS, its DCM fallback takes
+        the location from the GPS fix."""
+        return self.est.position_ok or self.est.have_fix
+
     def _here(self) -> tuple[float, float]:
         return self.est.x_east_m, self.est.y_north_m
 
     def start_loiter(self) -> None:
+        """ModeLoiter::_enter about the boat's position; without a location it cannot start
+        and the boat stops instead (ModeGuided::start_loiter failing -> start_stop)."""
+        if not self._have_location():
+            self.nav = Nav(submode="stop", held_heading_rad=self.est.heading_rad)
+            return
         self.nav = Nav(submode="loiter", dest=self._here(),
                        held_heading_rad=self.est.heading_rad)
 
@@ -365,12 +428,18 @@ class Autopilot:
 
     def _enter_mode_state(self, mode: Mode) -> None:
         self.guided_speed_mps = None
+        self.auto_waiting = False
         if mode == Mode.GUIDED or mode == Mode.LOITER:
             self.start_loiter()
         elif mode in (Mode.RTL, Mode.SMART_RTL) and self.home is not None:
             self._start_wp((self.home.x_east_m, self.home.y_north_m), self._rtl_speed(), True)
         elif mode == Mode.AUTO:
-            self._auto_start()
+            if self.est.origin is None:
+                # ModeAuto::update: "don't start the mission until we have an origin"
+                self.auto_waiting = True
+                self.start_loiter()
+            else:
+                self._auto_start()
         else:
             self.nav = Nav(submode="stop", held_heading_rad=self.est.heading_rad)
 
@@ -554,32 +623,94 @@ class Autopilot:
     # ---------------------------------------------------------------------------------------
     # arming
     # ---------------------------------------------------------------------------------------
-    def prearm_failure(self) -> str | None:
-        """The first failing pre-arm check, or None when the vehicle may arm."""
+    def _check_enabled(self, bit: int) -> bool:
+        """AP_Arming::check_enabled: ARMING_CHECK 1 (all) or the check's own bit."""
+        checks = int(self.params.get("ARMING_CHECK"))
+        return bool(checks & ARMING_CHECK_ALL or checks & bit)
+
+    def prearm_failures(self) -> list[str]:
+        """The failing pre-arm checks in AP_Arming's words (sent after "PreArm: " or "Arm: ").
+
+        AP_Arming_Rover::pre_arm_checks runs every group and reports every failure; within a
+        group the first failure ends it. Emulated: the GPS group (AP_Arming::gps_checks, then
+        the AHRS check of AP_Arming_Rover::gps_checks, skipped in a mode that needs neither a
+        position nor a velocity), WP_SPEED (parameter_checks) and the mode (mode_checks).
+        ARMING_CHECK 0 leaves only the mandatory checks, which always pass here.
+        """
         if int(self.params.get("ARMING_CHECK")) == 0:
-            return None
-        if not self.est.have_fix:
-            return "GPS 1: Bad fix"
-        if not self.est.position_ok:
-            return "AHRS: waiting for home"
-        return None
+            return []
+        failures: list[str] = []
+        est = self.est
+        if self.mode in POSITION_MODES or self.mode in VELOCITY_MODES:
+            if self._check_enabled(ARMING_CHECK_GPS) and not est.have_fix:
+                failures.append("GPS 1: Bad fix")
+            elif self._check_enabled(ARMING_CHECK_GPS) and self.home is None:
+                failures.append("AHRS: waiting for home")
+            elif not est.position_ok:
+                # AP_AHRS::pre_arm_check: the AHRS runs on DCM until the EKF uses the GPS
+                failures.append("AHRS: not using configured AHRS type")
+        if self._check_enabled(ARMING_CHECK_PARAMETERS) and self.wp_speed_mps <= 0.0:
+            failures.append("WP_SPEED too low")
+        if self.mode in NOT_ARMABLE_MODES:
+            failures.append("Mode not armable")
+        return failures
 
     def arm(self, force: bool) -> bool:
+        """AP_Arming_Rover::arm: the checks (unless forced), each failure as "Arm: ..."."""
         if self.armed:
             return True
         if self.mode == Mode.INITIALISING:
+            if not force:
+                self.statustext(SEV_CRITICAL, "Arm: System not initialised")
             return False  # the vehicle is still booting; nothing can arm it
         if not force:
-            failure = self.prearm_failure()
-            if failure is not None:
-                self.statustext(SEV_CRITICAL, f"PreArm: {failure}")
+            failures = self.prearm_failures()
+            for failure in failures:
+                self.statustext(SEV_CRITICAL, f"Arm: {failure}")
+            if failures:
                 return False
         self.armed = True
+        # AP_SmartRTL::set_home: the return path starts here if there is a position
+        self.smart_rtl_active = self.smart_rtl_active or self.est.position_ok
+        if not force and int(self.params.get("ARMING_CHECK")) == 0:
+            self.statustext(SEV_WARNING, "Warning: Arming Checks Disabled")
+        self.statustext(SEV_INFO, "Throttle armed")
         return True
 
     def disarm(self) -> bool:
-        self.armed = False
+        if self.armed:
+            self.armed = False
+            self.statustext(SEV_INFO, "Throttle disarmed")
         return True
+
+    def _update_arming(self, now_s: float) -> None:
+        """The 1 Hz pre-arm update: Rover::one_second_loop sets the pre-arm flag SYS_STATUS
+        reports (always passing while armed), and AP_Arming::update shows the failures as
+        "PreArm: ..." every 30 s, or 4 s after the last display when the checks have just
+        started failing."""
+        if now_s < self._arming_update_s - 1e-9:
+            return
+        self._arming_update_s += 1.0
+        if self._arming_update_s <= now_s:  # a long step: no catching up
+            self._arming_update_s = now_s + 1.0
+        if self.armed:
+            self.prearm_ok = True
+            return
+        display = (self._prearm_report_soon and
+                   now_s - self._prearm_last_display_s > PREARM_REPORT_AGAIN_S) or \
+            now_s - self._prearm_last_display_s > PREARM_DISPLAY_PERIOD_S
+        if display:
+            self._prearm_report_soon = False
+            self._prearm_last_display_s = now_s
+        failures = self.prearm_failures()
+        if display:
+            for failure in failures:
+                self.statustext(SEV_CRITICAL, f"PreArm: {failure}")
+        passed = not failures
+        if not passed and self._prearm_last_result:
+            self._prearm_report_soon = True
+        self._prearm_last_result = passed
+        self.prearm_ok = passed
 
     # ---------------------------------------------------------------------------------------
     # the per-step update
@@ -589,6 +720,11 @@ class Autopilot:
         self.now_s = now_s
         if self.mode == Mode.INITIALISING and now_s >= BOOT_INIT_S - 1e-9:
             self._finish_boot()
+        if self.auto_waiting and self.est.origin is not None and self.mode == Mode.AUTO:
+            self.auto_waiting = False
+            self._auto_start()
+        if self.mode != Mode.INITIALISING:
+            self._update_arming(now_s)
         target = self._run_mode(now_s)
         self.mission.update(now_s)
         self._send_streams(now_s)
@@ -603,9 +739,8 @@ class Autopilot:
             return _MANUAL_IDLE
         sub = nav.submode
         if sub in ("heading", "turn_rate"):
-            if now_s - nav.target_time_s > self.guid_timeout_s:
-                self.statustext(SEV_WARNING, f"target not received last "
-                                             f"{self.guid_timeout_s:g}secs, stopping")
+            if now_s - nav.target_time_s > GUIDED_TIMEOUT_S:
+                self.statustext(SEV_WARNING, GUIDED_TIMEOUT_TEXT)
                 self.start_loiter()
             else:
                 return self._guided_target(nav)

@@ -4,7 +4,8 @@ The autopilot never sees the world's true state, only GPS fixes and the compass,
 navigation carry the same noise and delays a real vehicle's would. Between GPS fixes the position
 is dead-reckoned with the last GPS velocity. The estimate becomes "good" (EKF_POS_HORIZ_ABS)
 only after the GPS has held a 3-D fix for ``settle_s`` of simulated time, which is what makes
-ArduRover refuse GUIDED and arming for the first tens of seconds after boot.
+ArduRover refuse arming in GUIDED (and the other modes that need a position) for the first tens
+of seconds after boot; GUIDED itself is accepted while disarmed.
 
 EKF_STATUS_REPORT flags follow the phases an ArduRover 4.7 SITL boat reports (read from a real
 tlog): 1024 (EKF not yet initialised) for the first ~4.4 s, 0 (initialised, not aligned), 167

@@ -49,15 +49,20 @@ MANUAL_INPUT_MODES = frozenset({Mode.MANUAL, Mode.ACRO, Mode.STEERING, Mode.SIMP
 # Mode::attitude_stabilized() is false for these: no rate / attitude bits in SYS_STATUS.
 UNSTABILISED_MODES = frozenset({Mode.MANUAL, Mode.HOLD, Mode.INITIALISING})
 
-# Mode::requires_position(): entering these needs a good EKF position estimate.
+# Mode::requires_position() / requires_velocity() (Rover/mode.h). The base class says true for
+# both; MANUAL and HOLD need neither, ACRO (a boat has no skid steering) and STEERING only a
+# velocity. Mode::enter checks them only while armed ("allow switching to any mode if
+# disarmed"); disarmed, a mode's own _enter decides (see Autopilot.set_mode). SIMPLE keeps the
+# base class's answers. The arming checks use the same sets: AP_Arming_Rover::gps_checks skips
+# the GPS and AHRS checks in a mode that needs neither.
 POSITION_MODES = frozenset({
-    Mode.LOITER, Mode.FOLLOW, Mode.DOCK, Mode.CIRCLE, Mode.AUTO, Mode.RTL, Mode.SMART_RTL,
-    Mode.GUIDED,
+    Mode.LOITER, Mode.FOLLOW, Mode.SIMPLE, Mode.DOCK, Mode.CIRCLE, Mode.AUTO, Mode.RTL,
+    Mode.SMART_RTL, Mode.GUIDED, Mode.INITIALISING,
 })
+VELOCITY_MODES = frozenset({Mode.ACRO, Mode.STEERING}) | POSITION_MODES
 
-# Mode::requires_velocity(): ACRO, STEERING and SIMPLE need a velocity estimate.
-VELOCITY_MODES = frozenset({Mode.ACRO, Mode.STEERING, Mode.SIMPLE}) | POSITION_MODES
-
+# Mode::allows_arming() is false for these: arming in them fails with "Mode not armable".
+NOT_ARMABLE_MODES = frozenset({Mode.RTL, Mode.SMART_RTL})
 
 def mode_name(number: int) -> str:
     """Upper-case name as ground stations print it, or ``MODE(n)`` for unknown numbers."""

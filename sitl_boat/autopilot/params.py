@@ -72,13 +72,13 @@ def ap_param_to_int(value: float, lo: int, hi: int) -> int:
 
 
 def autopilot_param_specs() -> list[ParamSpec]:
-    """ArduRover parameters this simulator honours (defaults are the firmware's)."""
+    """ArduRover parameters this simulator honours (defaults are the firmware's). Only
+    parameters a Rover has: a name outside the table gets no PARAM_VALUE, as on the vehicle
+    (GUID_TIMEOUT, for one, is Copter's; Rover's guided timeout is fixed)."""
     specs = [
         ParamSpec("ARMING_CHECK", ParamType.INT32, 1, doc="0 skips the pre-arm checks"),
         ParamSpec("CRUISE_SPEED", ParamType.REAL32, 2.0, minimum=0, doc="m/s (manual modes)"),
         ParamSpec("FRAME_CLASS", ParamType.INT8, 2, read_only=True, doc="2 = boat"),
-        ParamSpec("GUID_TIMEOUT", ParamType.REAL32, 3.0, minimum=0.1, maximum=60,
-                  doc="s of simulated time before a guided heading/rate/velocity target expires"),
         ParamSpec("INITIAL_MODE", ParamType.INT8, 0, doc="mode number entered at boot"),
         ParamSpec("LOIT_RADIUS", ParamType.REAL32, 2.0, minimum=0, doc="m"),
         ParamSpec("LOIT_SPEED_GAIN", ParamType.REAL32, 0.5, minimum=0, doc="m/s per m"),
@@ -91,6 +91,7 @@ def autopilot_param_specs() -> list[ParamSpec]:
         ParamSpec("SYSID_MYGCS", ParamType.INT16, 255),
         ParamSpec("SYSID_THISMAV", ParamType.INT16, 1, read_only=True),
         ParamSpec("WP_RADIUS", ParamType.REAL32, 2.0, minimum=0.1, doc="m"),
+        # AR_WPNav's default (AR_WPNAV_SPEED_DEFAULT); ArduPilot's SITL parameter files set 5
         ParamSpec("WP_SPEED", ParamType.REAL32, 2.0, minimum=0, doc="m/s"),
     ]
     for chan in range(STREAM_CHANNELS):

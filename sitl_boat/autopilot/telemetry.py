@@ -78,8 +78,8 @@ SYS_PRESENT = (S_GYRO | S_ACCEL | S_MAG | S_BARO | ROVER_MODE_SENSORS | S_MOTOR_
                | S_RC_RECEIVER | S_GEOFENCE | S_AHRS | S_LOGGING | S_BATTERY | S_PREARM)
 """322034703"""
 SYS_ENABLED = (S_GYRO | S_ACCEL | S_MAG | S_BARO | S_MOTOR_OUTPUTS | S_RC_RECEIVER
-               | S_BATTERY | S_PREARM)
-"""302088207"""
+               | S_BATTERY)
+"""302088207 with the pre-arm bit, which is enabled only while ARMING_CHECK is not 0"""
 SYS_HEALTH = (S_GYRO | S_ACCEL | S_MAG | S_BARO | S_LASER_POSITION | S_MOTOR_OUTPUTS
               | S_RC_RECEIVER | S_GEOFENCE | S_LOGGING | S_BATTERY)
 """51478799"""
@@ -122,7 +122,10 @@ def sys_status(ap: Autopilot) -> Any:
     """SYS_STATUS with the real vehicle's sensor words (see SYS_PRESENT) plus the bits that
     change: GPS once the receiver has its fix (SITL's GPS is detected just before it),
     AHRS enabled/healthy, logging while armed, the mode's control bits
-    (GCS_Rover::update_vehicle_sensor_status_flags) and the pre-arm-check health bit."""
+    (GCS_Rover::update_vehicle_sensor_status_flags) and the pre-arm check bit as
+    GCS::update_sensor_status_flags sets it: always present, enabled while ARMING_CHECK is
+    not 0, then healthy while armed or while the pre-arm checks passed at their last 1 Hz
+    run (so it follows a mode change within a second)."""
     est = ap.est
     present, enabled, health = SYS_PRESENT, SYS_ENABLED, SYS_HEALTH
     if est.have_fix:
@@ -141,8 +144,10 @@ def sys_status(ap: Autopilot) -> Any:
     if ap.mode in AUTOPILOT_MODES:
         enabled |= S_YAW_POSITION | S_XY_POSITION_CONTROL
         health |= S_YAW_POSITION | S_XY_POSITION_CONTROL
-    if ap.prearm_failure() is None:
-        health |= S_PREARM
+    if int(ap.params.get("ARMING_CHECK")) != 0:
+        enabled |= S_PREARM
+        if ap.armed or ap.prearm_ok:
+            health |= S_PREARM
     return mavlink.MAVLink_sys_status_message(
         present, enabled, health, 0, 12600, 0, 100, 0, 0, 0, 0, 0, 0)
 
@@ -178,8 +183,11 @@ def _heading_cdeg(rad: float) -> int:
 
 
 def global_position_int(ap: Autopilot) -> Any:
+    """GLOBAL_POSITION_INT from AP_AHRS::get_location: from the GPS fix on, long before the EKF
+    uses the GPS (its DCM fallback; a real boat reported its position from the fix at ~10 s
+    and took ~30 s more to arm), zeros before it."""
     est = ap.est
-    loc = est.location() if est.position_ok else None
+    loc = est.location() if est.position_ok or est.have_fix else None
     home_alt = ap.home.alt_m if ap.home is not None else 0.0
     if loc is None:
         return mavlink.MAVLink_global_position_int_message(

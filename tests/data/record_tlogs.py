@@ -216,7 +216,7 @@ def record_guided(out: Path, truth: Path) -> None:
     st = Station(sitl.port)
     st.boot()
     st.command(mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 301, AIS_INTERVAL_US)
-    st.m.mav.param_request_list_send(1, 1)  # the banner, WP_SPEED and GUID_TIMEOUT
+    st.m.mav.param_request_list_send(1, 1)  # the banner and every parameter, WP_SPEED too
     st.until_time(HOLD_AT_S)
     st.mode("HOLD")
     st.arm(True)

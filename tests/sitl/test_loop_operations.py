@@ -56,7 +56,7 @@ GUIDED, MANUAL, HOLD = (mavlink.ROVER_MODE_GUIDED, mavlink.ROVER_MODE_MANUAL,
                         mavlink.ROVER_MODE_HOLD)
 ISLET = "ops_islet_ahead.yaml"
 MAX_WALL_S = 90.0  # generous for a loaded machine; a passing run takes ~10 s
-GUID_TIMEOUT_S = 3.0  # the scenarios' autopilot parameter
+GUID_TIMEOUT_S = 3.0  # ArduRover's guided timeout (fixed in the firmware)
 LINK_TIMEOUT_S = 3.0  # connection.link_timeout_s of config/service.yaml
 MAX_ESTIMATE_AGE_S = 1.0  # guidance.max_estimate_age_s of config/service.yaml
 SILENT_LIMIT_S = MAX_ESTIMATE_AGE_S + SILENCE_GRACE_S  # the age limit while nothing arrives

@@ -13,6 +13,7 @@ import statistics
 from typing import Any
 
 import pytest
+import yaml
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from sitl.limits import (
     GUIDANCE_PERIOD_S,
@@ -41,6 +42,10 @@ def voyage(tmp_path: Any, scenario: str, **overrides: Any) -> tuple[LoopResult, 
     assert_safe(result)
     assert_kept_up(result)
     return result, times
+
+
+def who_is(msg: Any, who: tuple[int, int]) -> bool:
+    return (msg.get_srcSystem(), msg.get_srcComponent()) == who
 
 
 def sent_by(msgs: list[Any], who: tuple[int, int], kind: str | None = None) -> list[Any]:
@@ -158,3 +163,52 @@ def test_narrow_channel_between_two_islands(tmp_path) -> None:
     # through the gap (x in -20..20 on the islands' line y = 250), not round the outside
     crossing = next(s["own"] for s in result.states if s["own"]["y_m"] >= 250.0)
     assert abs(crossing["x_m"]) < 20.0 - 2.0, crossing
+
+
+# --- leaving --------------------------------------------------------------------------------
+@pytest.mark.parametrize("speedup", [None, 5.0], ids=["lockstep", "wall_5x"])
+def test_hold_at_the_last_goal_is_confirmed_before_the_service_leaves(
+        tmp_path, speedup: float | None) -> None:
+    """--exit-when-done: the service stays until the vehicle has acknowledged the HOLD and
+    reports it in its heartbeat. ArduRover drops what a client had sent when its TCP
+    connection closes, so a service that left at once could leave the boat in GUIDED."""
+    # open water with one goal 60 m ahead, and a Rover's parameters (no GUID_TIMEOUT)
+    scenario = yaml.safe_load((SCENARIOS / "open_water.yaml").read_text(encoding="utf-8"))
+    scenario["params"].pop("GUID_TIMEOUT", None)
+    scenario["task"]["goals"] = [{"x_m": 0.0, "y_m": 60.0, "acceptance_radius_m": 8.0}]
+    path = tmp_path / "short_open_water.yaml"
+    path.write_text(yaml.safe_dump(scenario, sort_keys=False), encoding="utf-8")
+    # wall-paced, a stalled process is seconds of vehicle time: not this test's subject
+    tolerant = {"guidance": {"max_estimate_age_s": 2.5}, "filter": {"max_dead_reckoning_s": 3.0}}
+    result = run_loop(tmp_path, path, speedup=speedup, max_wall_s=MAX_WALL_S,
+                      overrides=tolerant if speedup else None)
+    assert result.service_rc == 0, result.service_stderr
+    assert result.events_of("finished"), "the goal was not reached"
+    assert result.events[-1]["event"] == "stop", result.events[-3:]
+    holds = [e for e in result.events_of("request") if e.get("mode") == "HOLD"]
+    assert holds and holds[-1]["reason"] == "last goal reached", holds
+
+    def is_hold_request(m: Any) -> bool:
+        return (m.get_type() == "COMMAND_LONG" and m.command == mavlink.MAV_CMD_DO_SET_MODE
+                and m.param2 == mavlink.ROVER_MODE_HOLD)
+
+    def confirmation(msgs: list[Any], after: int) -> tuple[bool, bool]:
+        """(the HOLD acknowledged to the service, a vehicle HEARTBEAT in HOLD) after `after`."""
+        acked = any(m.get_type() == "COMMAND_ACK" and m.command == mavlink.MAV_CMD_DO_SET_MODE
+                    and m.result == mavlink.MAV_RESULT_ACCEPTED and m.target_component == 191
+                    for m in sent_by(msgs[after:], VEHICLE))
+        held = any(m.custom_mode == mavlink.ROVER_MODE_HOLD
+                   for m in sent_by(msgs[after:], VEHICLE, "HEARTBEAT"))
+        return acked, held
+
+    def last_request(msgs: list[Any]) -> int:
+        return max(i for i, m in enumerate(msgs) if who_is(m, COMPANION) and is_hold_request(m))
+
+    # the vehicle's own log: after the last goal it took the HOLD and reported it
+    vehicle = tlog_messages(result.out / "vehicle.tlog")
+    assert confirmation(vehicle, last_request(vehicle)) == (True, True)
+    # and the service read both before it closed its connection
+    own = tlog_messages(result.out / "companion.tlog")
+    assert confirmation(own, last_request(own)) == (True, True), \
+        "the service left before the HOLD was confirmed"
+

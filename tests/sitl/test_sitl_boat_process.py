@@ -52,7 +52,7 @@ def test_guided_timeout_then_loiter_keeps_the_process_alive(sitl, vehicle) -> No
     assert len(sent_ms) >= 19
     timed_out_ms = vehicle.read_until(
         m, lambda t, _: t.get_type() == "STATUSTEXT" and "target not received" in t.text)
-    assert 2_500 <= timed_out_ms - sent_ms[-1] <= 4_000  # GUID_TIMEOUT 3 s of vehicle time
+    assert 2_500 <= timed_out_ms - sent_ms[-1] <= 4_000  # the guided timeout, 3 s of vehicle time
     t0 = wait_for(m, lambda s: True, "SYSTEM_TIME", GUARD_S).time_boot_ms
     last = wait_for(m, lambda s: s.time_boot_ms >= t0 + 12_000, "SYSTEM_TIME", GUARD_S)
     assert sitl.proc.poll() is None, sitl.proc.stderr.read() if sitl.proc.stderr else ""

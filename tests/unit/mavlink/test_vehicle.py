@@ -185,6 +185,51 @@ def test_a_parameter_that_never_comes_is_reported() -> None:
     assert failed == [ParamRequestFailed("NO_SUCH", 3)]
 
 
+def test_an_optional_parameter_is_asked_for_once() -> None:
+    """retries=0: a parameter the firmware may not have (Rover has no GUID_TIMEOUT)."""
+    link = _up(VehicleLink(param_timeout_s=1.0, param_retries=5, link_timeout_s=100.0))
+    requests = len(link.request_params(["GUID_TIMEOUT"], 0.0, retries=0))
+    requests += len(link.request_params(["WP_SPEED"], 0.0))
+    failed = []
+    for t in range(1, 10):
+        events, out = link.tick(float(t))
+        requests += sum(m.get_type() == "PARAM_REQUEST_READ" and m.param_id == "GUID_TIMEOUT"
+                        for m in out)
+        failed += [e for e in events if isinstance(e, ParamRequestFailed)]
+    assert requests == 2  # one each before the ticks; WP_SPEED's re-reads are not counted
+    assert failed == [ParamRequestFailed("GUID_TIMEOUT", 1), ParamRequestFailed("WP_SPEED", 6)]
+
+
+def _ekf(flags: int) -> Any:
+    return _from(1, 1, mavlink.MAVLink_ekf_status_report_message(flags, 0, 0, 0, 0, 0))
+
+
+def _sys_status(present: int, health: int) -> Any:
+    return _from(1, 1, mavlink.MAVLink_sys_status_message(present, present, health, 0, 0, 0,
+                                                          0, 0, 0, 0, 0, 0, 0))
+
+
+def test_readiness_from_the_ekf_flags_and_the_prearm_bit() -> None:
+    link = _up(VehicleLink())
+    assert link.readiness().ready is None  # nothing reported yet
+    prearm = mavlink.MAV_SYS_STATUS_PREARM_CHECK
+    link.on_message(_sys_status(0, 0), 0.1)  # a SYS_STATUS without the bit says nothing
+    assert link.readiness().ready is None
+    for flags, why in [(1024, "not initialised"), (0, "no absolute position"),
+                       (167, "no absolute position"),  # aligned, constant-position mode
+                       (831 | 128, "no absolute position")]:
+        link.on_message(_ekf(flags), 0.2)
+        ready = link.readiness()
+        assert ready.ready is False and why in ready.reason, (flags, ready)
+    link.on_message(_ekf(831), 0.3)  # attitude, velocity, absolute position
+    assert link.readiness().ready is True
+    link.on_message(_sys_status(prearm, 0), 0.4)
+    ready = link.readiness()
+    assert ready.ready is False and "pre-arm" in ready.reason
+    link.on_message(_sys_status(prearm, prearm), 0.5)
+    assert link.readiness().ready is True
+
+
 def test_no_param_attempts_are_spent_while_the_link_is_down() -> None:
     link = _up(VehicleLink(param_retries=1, link_timeout_s=1.0))
     assert len(link.request_params(["WP_SPEED"], 0.0)) == 1
@@ -276,11 +321,14 @@ def test_boot_guided_arm_heading_and_hold_on_the_simulated_boat(driver: Any) -> 
     assert {LinkUp, ModeChanged, ArmedChanged, ParamReceived, StatusText} <= kinds
 
 
-def test_guided_before_the_position_estimate_is_refused(make_driver: Any) -> None:
+def test_guided_before_the_position_estimate_is_accepted_but_arming_is_refused(
+        make_driver: Any) -> None:
+    """As on ArduRover: a disarmed vehicle takes GUIDED at once; arming waits for the EKF."""
     s = make_driver()
     s.run_until(lambda: s.link.mode_name not in (None, "INITIALISING"), 5.0)
     assert not s.peer.ap.est.position_ok
-    result = s.command(messages.set_mode(1, 1, 15))
+    assert s.command(messages.set_mode(1, 1, 15)).accepted
+    result = s.command(messages.arm(1, 1, True))
     assert (result.result, result.accepted) == (mavlink.MAV_RESULT_FAILED, False)
 
 

@@ -8,7 +8,11 @@ import pytest
 
 from papf_companion.cli import main
 from papf_companion.config.errors import ConfigError
-from papf_companion.service.config import chart_obstacles, load_service_config
+from papf_companion.service.config import (
+    GuidanceConfig,
+    chart_obstacles,
+    load_service_config,
+)
 
 ROOT = Path(__file__).resolve().parents[3]
 SERVICE_YAML = ROOT / "config" / "service.yaml"
@@ -39,6 +43,21 @@ def test_the_shipped_config_loads_with_its_chart() -> None:
     assert grown.polygons[0].area > cfg.chart.polygons[0].area  # grown by margin_m
 
 
+def test_the_arm_retry_keys_load_from_the_shipped_file_and_the_defaults() -> None:
+    shipped = load_service_config(SERVICE_YAML).guidance
+    assert (shipped.arm_attempts, shipped.arm_retry_s, shipped.arm_retry_max_s) == (5, 2.0, 30.0)
+    defaults = GuidanceConfig()
+    assert (defaults.arm_attempts, defaults.arm_retry_s, defaults.arm_retry_max_s) == \
+        (shipped.arm_attempts, shipped.arm_retry_s, shipped.arm_retry_max_s)
+
+
+def test_the_arm_retry_keys_are_read(tmp_path: Path) -> None:
+    path = write(tmp_path, BASE + "guidance: {engagement: takeover, arm_attempts: 8, "
+                                  "arm_retry_s: 1.5, arm_retry_max_s: 12}\n")
+    g = load_service_config(path).guidance
+    assert (g.arm_attempts, g.arm_retry_s, g.arm_retry_max_s) == (8, 1.5, 12.0)
+
+
 def test_connect_overrides_the_url_and_is_checked() -> None:
     cfg = load_service_config(SERVICE_YAML, url="udpin:127.0.0.1:14550")
     assert cfg.connection.url == "udpin:127.0.0.1:14550"
@@ -60,6 +79,10 @@ def test_connect_overrides_the_url_and_is_checked() -> None:
         ("filter: {gate_chi2: -3}\n", "filter", "gate_chi2"),
         ("planner: {k_rep: -1}\n", "planner.k_rep", "out of range"),
         ("colour: blue\n", "colour", "unknown key"),
+        ("guidance: {arm_attempts: 0}\n", "guidance.arm_attempts", "out of range"),
+        ("guidance: {arm_retry_s: 0.1}\n", "guidance.arm_retry_s", "out of range"),
+        ("guidance: {arm_retry_s: 10, arm_retry_max_s: 5}\n", "guidance.arm_retry_max_s",
+         "shorter than arm_retry_s"),
     ],
 )
 def test_bad_values_name_the_key(tmp_path: Path, extra: str, key: str, fragment: str) -> None:

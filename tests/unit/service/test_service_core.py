@@ -2,11 +2,14 @@
 
 Fast checks of the rules that must never break: steer only on fresh data in GUIDED + armed,
 stop and request HOLD when the position goes stale, never ask an operator-driven vehicle for
-HOLD, and drop NaN telemetry with the field named.
+HOLD, and drop NaN telemetry with the field named. Under takeover, a booting vehicle is asked
+for nothing until it reports itself armable, and a refused arm is asked again after a back-off;
+GUID_TIMEOUT, which Rover does not have, is asked for once.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from pathlib import Path
 from types import SimpleNamespace
@@ -201,3 +204,177 @@ def test_a_vehicle_up_for_minutes_is_not_taken_for_a_lost_link(service) -> None:
     svc.tick()
     assert svc.link.connected
     assert not [e for e in svc.status.failsafe_events if e["reason"] == "link lost"]
+
+
+# -- takeover while the autopilot boots ------------------------------------------------------
+EKF_ALIGNED = 167  # attitude and velocities, constant-position mode: no GPS position yet
+EKF_GOOD = 831  # absolute horizontal position: GUIDED and arming can work
+PREARM = mavlink.MAV_SYS_STATUS_PREARM_CHECK
+REFUSAL = "Arm: AHRS: not using configured AHRS type"
+
+
+class Events:
+    """Stands in for the event log: keeps (kind, fields) in order."""
+
+    def __init__(self) -> None:
+        self.records: list[tuple[str, dict[str, Any]]] = []
+
+    def write(self, t_s: float, event: str, **fields: Any) -> None:
+        self.records.append((event, {"t_s": t_s, **fields}))
+
+    def close(self) -> None:
+        pass
+
+    def of(self, kind: str) -> list[dict[str, Any]]:
+        return [f for k, f in self.records if k == kind]
+
+
+def ekf(flags: int) -> Any:
+    return _msg(mavlink.MAVLink_ekf_status_report_message(flags, 0.0, 0.0, 0.0, 0.0, 0.0))
+
+
+def sys_status(prearm_ok: bool) -> Any:
+    return _msg(mavlink.MAVLink_sys_status_message(PREARM, PREARM, PREARM if prearm_ok else 0,
+                                                   0, 12600, 0, 100, 0, 0, 0, 0, 0, 0))
+
+
+def statustext(text: str) -> Any:
+    return _msg(mavlink.MAVLink_statustext_message(mavlink.MAV_SEVERITY_CRITICAL,
+                                                   text.encode()))
+
+
+def ack(command: int, result: int) -> Any:
+    return _msg(mavlink.MAVLink_command_ack_message(command, result, 0, 0, 1, 191))
+
+
+def commands(sent: list[Any], command: int) -> list[Any]:
+    """First sends of a COMMAND_LONG (resends carry confirmation > 0)."""
+    return [m for m in sent if m.get_type() == "COMMAND_LONG" and m.command == command
+            and m.confirmation == 0]
+
+
+def guided_requests(sent: list[Any]) -> list[Any]:
+    return [m for m in commands(sent, mavlink.MAV_CMD_DO_SET_MODE) if int(m.param2) == 15]
+
+
+def arm_requests(sent: list[Any]) -> list[Any]:
+    return [m for m in commands(sent, mavlink.MAV_CMD_COMPONENT_ARM_DISARM) if m.param1 == 1]
+
+
+def takeover_service(tmp_path: Path) -> tuple[CompanionService, list[Any], Wall, Events]:
+    cfg_path = tmp_path / "takeover.yaml"
+    cfg_path.write_text(f"""
+origin: {{lat_deg: {LAT0}, lon_deg: {LON0}}}
+goals: {{waypoints: [{{x_m: 0.0, y_m: 500.0}}]}}
+guidance: {{engagement: takeover, arm: true}}
+logs: {{tlog: false, events: false}}
+""")
+    wall = Wall()
+    svc = CompanionService(load_service_config(cfg_path), wall=wall)
+    sent: list[Any] = []
+    svc._send = sent.append  # type: ignore[method-assign]
+    svc.transport = SimpleNamespace(send=lambda data: None, peer="test")  # type: ignore[assignment]
+    events = Events()
+    svc.events = events  # type: ignore[assignment]
+    return svc, sent, wall, events
+
+
+def test_takeover_waits_for_the_booting_vehicle_then_retries_a_refused_arm(
+        tmp_path: Path) -> None:
+    svc, sent, wall, events = takeover_service(tmp_path)
+    hold, guided = 4, 15
+    state = {"mode": hold, "armed": False, "ekf": EKF_ALIGNED, "prearm": False,
+             "refuse_arm": True}
+    arm_times: list[float] = []
+
+    def vehicle_step(t_s: float) -> None:
+        """One 0.2 s frame of an ArduRover that answers what the service sent."""
+        n_before = len(sent)
+        feed(svc, wall, t_s, 0.0, mode=state["mode"], armed=state["armed"])
+        if round(t_s * 5) % 5 == 0:  # 1 Hz: the readiness reports
+            svc.on_message(ekf(state["ekf"]))
+            svc.on_message(sys_status(state["prearm"]))
+        for m in sent[n_before:]:
+            if m.get_type() != "COMMAND_LONG":
+                continue
+            if m.command == mavlink.MAV_CMD_DO_SET_MODE and state["ekf"] == EKF_GOOD:
+                state["mode"] = int(m.param2)
+                svc.on_message(ack(m.command, mavlink.MAV_RESULT_ACCEPTED))
+            elif m.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM and m.confirmation == 0:
+                arm_times.append(t_s)
+                if state["refuse_arm"]:
+                    svc.on_message(statustext(REFUSAL))
+                    svc.on_message(ack(m.command, mavlink.MAV_RESULT_FAILED))
+                else:
+                    state["armed"] = True
+                    svc.on_message(ack(m.command, mavlink.MAV_RESULT_ACCEPTED))
+
+    svc.on_message(heartbeat(hold, False))
+    svc.on_message(param("WP_SPEED", 2.0))
+    t = 0.0
+    for _ in range(100):  # 20 s of boot: EKF without a position, pre-arm checks failing
+        t = round(t + 0.2, 3)
+        vehicle_step(t)
+    assert guided_requests(sent) == [] and arm_requests(sent) == []
+    not_ready = [e for e in events.of("arming") if e["state"] == "not_ready"]
+    assert not_ready and "EKF" in not_ready[-1]["reason"]
+    state["ekf"] = EKF_GOOD  # the EKF uses the GPS; the pre-arm bit follows a second later
+    for _ in range(5):
+        t = round(t + 0.2, 3)
+        vehicle_step(t)
+    assert guided_requests(sent) == []
+    state["prearm"] = True
+    for _ in range(100):  # 20 s: GUIDED is accepted, every arm is refused
+        t = round(t + 0.2, 3)
+        vehicle_step(t)
+    assert len(guided_requests(sent)) == 1 and state["mode"] == guided
+    assert len(arm_times) >= 3, arm_times
+    gaps = [b - a for a, b in itertools.pairwise(arm_times)]
+    assert gaps[0] >= 2.0 - 1e-6 and all(b > a for a, b in itertools.pairwise(gaps))
+    refused = [e for e in events.of("arming") if e["state"] == "refused"]
+    assert [e["text"] for e in refused] == [REFUSAL]  # each distinct text once
+    assert targets(sent) == []
+    state["refuse_arm"] = False  # whatever it was has cleared: the next attempt arms
+    for _ in range(200):
+        t = round(t + 0.2, 3)
+        vehicle_step(t)
+        if targets(sent):
+            break
+    assert state["armed"] and targets(sent), "never armed and steered"
+    assert len(guided_requests(sent)) == 1
+
+
+# -- GUID_TIMEOUT: Copter's parameter; Rover's guided timeout is fixed in firmware ----------
+def param_reads(sent: list[Any], name: str) -> list[Any]:
+    return [m for m in sent if m.get_type() == "PARAM_REQUEST_READ"
+            and m.param_id.rstrip("\x00") == name]
+
+
+def test_a_vehicle_without_guid_timeout_is_asked_once_and_rovers_3_s_assumed(
+        tmp_path: Path) -> None:
+    svc, sent, wall, events = takeover_service(tmp_path)
+    svc.on_message(heartbeat(15, True))
+    svc.on_message(param("WP_SPEED", 2.0))  # GUID_TIMEOUT is never answered
+    for i in range(60):  # 12 s of vehicle time, the timers ticking
+        feed(svc, wall, 1.0 + 0.2 * i, 0.4 * i)
+        svc.tick()
+    assert len(param_reads(sent, "GUID_TIMEOUT")) == 1
+    assert [e for e in events.of("warning") if "GUID_TIMEOUT" in e["text"]] == []
+    (chosen,) = events.of("guid_timeout")
+    assert chosen["timeout_s"] == 3.0 and "no GUID_TIMEOUT parameter" in chosen["source"]
+    assert svc._guid_timeout_s() == 3.0
+    assert len(targets(sent)) > 40  # and it steers as usual
+
+
+def test_a_guid_timeout_parameter_is_used_where_the_vehicle_has_one(tmp_path: Path) -> None:
+    svc, _sent, wall, events = takeover_service(tmp_path)
+    svc.on_message(heartbeat(15, True))
+    svc.on_message(param("WP_SPEED", 2.0))
+    svc.on_message(param("GUID_TIMEOUT", 4.5))
+    for i in range(20):
+        feed(svc, wall, 1.0 + 0.2 * i, 0.4 * i)
+        svc.tick()
+    (chosen,) = events.of("guid_timeout")
+    assert chosen == {"t_s": chosen["t_s"], "timeout_s": 4.5, "source": "GUID_TIMEOUT parameter"}
+    assert svc._guid_timeout_s() == 4.5
+    assert events.of("warning") == []

@@ -2,13 +2,15 @@
 
 TIMESYNC requests from the vehicle are answered (last, after whatever the service had to say);
 in lockstep their ts1 is the vehicle's time; leaving, the service stops answering at a vehicle
-time fixed when it decided to leave. A target gap near GUID_TIMEOUT is a failsafe cause, and
-the keep-up figures are logged at shutdown.
+time fixed when it decided to leave, and not while a HOLD it asked for is unconfirmed (in
+every clock mode). A target gap near GUID_TIMEOUT is a failsafe cause, and the keep-up figures
+are logged at shutdown.
 """
 
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Callable
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
@@ -89,11 +91,11 @@ Harness = tuple[CompanionService, list[Any], Wall, Events]
 
 
 def make_service(tmp_path: Path, extra: str = "",
-                 guidance: str = "{engagement: wait}") -> Harness:
+                 guidance: str = "{engagement: wait}", goal_y_m: float = 500.0) -> Harness:
     cfg_path = tmp_path / "service.yaml"
     cfg_path.write_text(f"""
 origin: {{lat_deg: {LAT0}, lon_deg: {LON0}}}
-goals: {{waypoints: [{{x_m: 0.0, y_m: 500.0}}]}}
+goals: {{waypoints: [{{x_m: 0.0, y_m: {goal_y_m}}}]}}
 guidance: {guidance}
 logs: {{tlog: false, events: false}}
 {extra}""")
@@ -429,3 +431,130 @@ def test_shutdown_logs_the_keepup_summary_before_stop(realtime: Harness) -> None
     for key, value in svc.keepup.summary().items():
         assert summary[key] == value
     assert summary["target_interval_s"]["n"] == len(targets(sent)) - 1
+
+
+# -- the HOLD at the last goal outlives the service's exit -----------------------------------
+GOAL_Y_M = 10.0  # reached (5 m acceptance) at about 5 m north
+
+
+def ack(command: int, result: int = mavlink.MAV_RESULT_ACCEPTED) -> Any:
+    return _msg(mavlink.MAVLink_command_ack_message(command, result, 0, 0, 1, 191))
+
+
+def hold_sends(sent: list[Any]) -> list[Any]:
+    """Every send of DO_SET_MODE HOLD, resends (confirmation > 0) included."""
+    return [m for m in sent if m.get_type() == "COMMAND_LONG"
+            and m.command == mavlink.MAV_CMD_DO_SET_MODE and int(m.param2) == HOLD]
+
+
+def virtual_sleep(monkeypatch: pytest.MonkeyPatch, wall: Wall,
+                  at: Callable[[float], None]) -> None:
+    """asyncio.sleep that moves the fake wall clock by its delay (then calls `at` with the
+    new wall time) instead of waiting: the wait is judged on time the test controls."""
+    real_sleep = asyncio.sleep
+
+    async def sleep(delay: float, result: Any = None) -> Any:
+        wall.t += delay
+        at(wall.t)
+        await real_sleep(0)
+        return result
+
+    monkeypatch.setattr(asyncio, "sleep", sleep)
+
+
+def reach_the_goal(svc: CompanionService, wall: Wall, sent: list[Any]) -> None:
+    """Steer north in wall-clock mode until the (only) goal is reached and the service,
+    run with --exit-when-done, decides to leave."""
+    svc.exit_when_done = True
+    start(svc)
+    for i in range(40):
+        feed(svc, wall, 1.0 + 0.2 * i, 0.4 * i)
+        if svc._done.is_set():
+            break
+    assert svc._done.is_set() and svc.status.finished, "the setup did not reach the goal"
+    assert len(hold_requests(sent)) == 1
+
+
+def test_exit_when_done_waits_for_the_hold_ack_and_heartbeat_in_wall_clock_mode(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    svc, sent, wall, events = make_service(tmp_path, goal_y_m=GOAL_Y_M)
+    reach_the_goal(svc, wall, sent)
+    assert events.of("stopping")[0]["reason"] == "goals done"
+    wall0 = wall.t  # time_scale 1: wall seconds are vehicle seconds
+    seen: dict[str, Any] = {}
+
+    def vehicle(wall_s: float) -> None:
+        """Nothing comes back for 1.3 s; then the ack; the HOLD heartbeat 0.3 s later."""
+        elapsed = wall_s - wall0
+        if elapsed >= 1.3 and "acked" not in seen:
+            seen["acked"] = elapsed
+            seen["sends_before_ack"] = len(hold_sends(sent))
+            svc.on_message(ack(mavlink.MAV_CMD_DO_SET_MODE))
+        if elapsed >= 1.6 and "hold" not in seen:
+            seen["hold"] = elapsed
+            svc.on_message(heartbeat(HOLD))
+
+    virtual_sleep(monkeypatch, wall, vehicle)
+    asyncio.run(asyncio.wait_for(svc._shutdown(), 5.0))
+    left_s = wall.t - wall0
+    assert seen.get("sends_before_ack") == 2, seen  # re-sent once while unacknowledged
+    assert seen["hold"] <= left_s <= seen["hold"] + 0.1, (left_s, seen)
+    assert events.kinds()[-2:] == ["keepup", "stop"]
+
+
+def test_exit_wait_for_an_unanswered_hold_is_bounded_in_vehicle_time(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    svc, sent, wall, _ = make_service(tmp_path, goal_y_m=GOAL_Y_M)
+    reach_the_goal(svc, wall, sent)
+    hold_s = svc.now_s()
+    virtual_sleep(monkeypatch, wall, lambda _wall_s: None)
+    asyncio.run(asyncio.wait_for(svc._shutdown(), 5.0))
+    c = svc.cfg.connection
+    assert svc.now_s() == pytest.approx(hold_s + c.command_timeout_s * (c.command_retries + 1),
+                                        abs=0.05)
+    assert len(hold_sends(sent)) == c.command_retries + 1  # the first send and each retry
+
+
+def steer_lockstep(svc: CompanionService, wall: Wall, sent: list[Any]) -> float:
+    """Lockstep frames (position, then the TIMESYNC request) until the goal is reached."""
+    svc.on_message(heartbeat())
+    svc.on_message(param("WP_SPEED", 2.0))
+    t = 1.0
+    for i in range(40):
+        t = round(1.0 + 0.2 * i, 3)
+        wall.t += 0.001
+        svc.on_message(heartbeat())
+        svc.on_message(attitude(t))
+        svc.on_message(position(t, 0.4 * i))
+        svc.on_message(timesync(0, round(t * 1e9)))
+        if svc._done.is_set():
+            return t
+    raise AssertionError("the setup did not reach the goal")
+
+
+def test_lockstep_exit_answers_past_the_linger_until_the_hold_is_confirmed(
+        tmp_path: Path) -> None:
+    svc, sent, wall, _ = make_service(
+        tmp_path, "clock: {lockstep: true, silence_grace_s: 2.0}\n", goal_y_m=GOAL_Y_M)
+    svc.exit_when_done = True
+    t_done = steer_lockstep(svc, wall, sent)
+    assert len(hold_requests(sent)) == 1
+    release = t_done + EXIT_LINGER_S
+    answered: list[float] = []
+    resends = 0
+    t = t_done
+    while t < release + 0.6:  # the simulator's frames: no ack yet, still GUIDED
+        t = round(t + 0.1, 3)
+        sent.clear()
+        svc.on_message(heartbeat())
+        svc.on_message(timesync(0, round(t * 1e9)))
+        resends += len([m for m in hold_sends(sent) if m.confirmation > 0])
+        if answers(sent):
+            answered.append(t)
+    assert answered and max(answered) > release, "left with the HOLD unacknowledged"
+    assert resends == 2  # at 1 s and 2 s (connection.command_timeout_s) without an ack
+    svc.on_message(ack(mavlink.MAV_CMD_DO_SET_MODE))
+    svc.on_message(heartbeat(HOLD))
+    sent.clear()
+    svc.on_message(timesync(0, round((t + 0.1) * 1e9)))
+    assert answers(sent) == [], "stayed after the HOLD was confirmed"

@@ -50,13 +50,35 @@ def test_gps_raw_int_before_a_fix_matches_the_real_vehicle(harness) -> None:
     assert gps.fix_type == 3 and gps.time_usec > 0 and gps.cog != 65535
 
 
+def test_global_position_int_has_the_position_from_the_fix_before_the_ekf(make_harness) -> None:
+    """The real boat reported lat/lon in GLOBAL_POSITION_INT from its GPS fix (~10 s), some 30 s
+    before it could arm: a position is no sign of readiness to arm."""
+    h = make_harness(ekf_settle_s=10.0).past_init()
+    h.run(0.2)
+    gpi = h.msgs("GLOBAL_POSITION_INT")[-1]
+    assert (gpi.lat, gpi.lon) == (0, 0)
+    h.run_until(lambda: h.ap.est.have_fix, 5.0)
+    h.clear()
+    h.run(1.1)
+    assert not h.ap.est.position_ok
+    gpi = h.msgs("GLOBAL_POSITION_INT")[-1]
+    frame = h.scenario.frame
+    assert abs(gpi.lat * 1e-7 - frame.lat0_deg) < 1e-4
+    assert abs(gpi.lon * 1e-7 - frame.lon0_deg) < 1e-4
+    assert h.arm() == 0 and h.command(400, 0) == 0  # MANUAL: armable
+    assert h.set_mode(Mode.GUIDED) == 0 and h.arm() == 4  # GUIDED: not yet
+
+
 def test_sys_status_words_are_the_real_vehicles(harness) -> None:
     h = harness.past_init()
     h.run(0.2)
     st = h.msgs("SYS_STATUS")[-1]
-    # before the GPS: exactly the real vehicle's three words
+    # before the GPS: the real vehicle's three words, except that the pre-arm checks of MANUAL
+    # (no GPS or AHRS check in a mode that needs neither) already pass here; the real boat's
+    # turned healthy ~23 s after boot, with its AHRS, for a check not emulated
+    prearm = 0x10000000
     assert (st.onboard_control_sensors_present, st.onboard_control_sensors_enabled,
-            st.onboard_control_sensors_health) == (322034703, 302088207, 51478799)
+            st.onboard_control_sensors_health) == (322034703, 302088207, 51478799 | prearm)
     h.boot()
     h.run(1.1)
     st = h.msgs("SYS_STATUS")[-1]

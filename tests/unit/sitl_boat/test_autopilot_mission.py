@@ -94,6 +94,35 @@ def test_auto_drives_the_mission_and_stays_in_auto_at_the_end(make_harness) -> N
     assert abs(s.x_east_m - 30) < 5 and abs(s.y_north_m - 30) < 5
 
 
+def test_auto_disarmed_before_the_origin_waits_for_it_then_runs(make_harness) -> None:
+    """Disarmed, AUTO needs only a mission (ModeAuto::_enter); ModeAuto::update starts the
+    mission once the EKF has an origin, loitering (a boat) or stopped until then."""
+    h = make_harness(ekf_settle_s=5.0).past_init()
+    assert h.set_mode(Mode.AUTO) == 4
+    assert h.texts()[-2:] == ["No Mission. Can't set AUTO.", "Flight mode change failed"]
+    _upload(h, [(0, 30)])
+    assert h.set_mode(Mode.AUTO) == 0
+    assert h.ap.est.origin is None and h.ap.nav.submode == "stop"  # no location yet either
+    h.run_until(lambda: h.ap.est.have_fix, 5.0)
+    h.run(0.5)
+    assert h.ap.auto_waiting and h.ap.nav.submode == "stop"  # a fix is not an origin
+    h.run_until(lambda: h.ap.est.origin is not None, 10.0)
+    h.run(0.1)
+    assert h.ap.nav.submode == "wp" and h.ap.mission.current_seq == 1
+    assert h.arm() == 0
+    h.run_until(lambda: 1 in [m.seq for m in h.msgs("MISSION_ITEM_REACHED")], 120.0)
+
+
+def test_initial_mode_guided_starts_at_boot_but_loiter_falls_back(make_harness) -> None:
+    """Rover::init_ardupilot sets INITIAL_MODE disarmed: GUIDED starts (stopped, no location
+    yet); LOITER cannot start without a location ("Flight mode change failed", MANUAL)."""
+    h = make_harness(params={"INITIAL_MODE": 15}).past_init()
+    assert h.ap.mode == Mode.GUIDED and h.ap.nav.submode == "stop"
+    h2 = make_harness(params={"INITIAL_MODE": 5}).past_init()
+    assert h2.ap.mode == Mode.MANUAL
+    assert "Flight mode change failed" in h2.texts()
+
+
 @pytest.mark.parametrize(("behave", "mode", "submode"), [
     (1, Mode.AUTO, "loiter"), (2, Mode.ACRO, "stop"), (3, Mode.MANUAL, "stop")])
 def test_mis_done_behave(make_harness, behave: int, mode: Mode, submode: str) -> None:

@@ -37,14 +37,18 @@ def test_resending_keeps_the_target_alive(harness) -> None:
     assert h.ap.nav.submode == "heading"
 
 
-def test_turn_rate_target_times_out_too_and_param_changes_the_timeout(make_harness) -> None:
-    h = make_harness(params={"GUID_TIMEOUT": 1.5}).ready_guided()
+def test_turn_rate_target_times_out_too_after_the_fixed_3_s(harness) -> None:
+    """Rover's guided timeout is 3000 ms in ModeGuided::update, not a parameter: a PARAM_SET
+    of GUID_TIMEOUT (Copter's name) changes nothing and gets no PARAM_VALUE."""
+    h = harness.ready_guided()
+    h.send(h.gcs.param_set_encode(1, 1, b"GUID_TIMEOUT", 1.5, 9))
+    assert h.msgs("PARAM_VALUE") == []
     h.send(h.gcs.set_attitude_target_encode(0, 1, 1, 163, [1, 0, 0, 0], 0, 0, 0.1, 0.3))
     assert h.ap.nav.submode == "turn_rate"
     sent_at = h.now
     h.run_until(lambda: h.ap.nav.submode == "loiter", 5.0)
-    assert h.now - sent_at == pytest.approx(1.5, abs=0.05)
-    assert "target not received last 1.5secs, stopping" in h.texts()
+    assert h.now - sent_at == pytest.approx(3.0, abs=0.05)
+    assert "target not received last 3secs, stopping" in h.texts()
 
 
 def test_velocity_target_times_out_but_position_target_does_not(harness) -> None:

@@ -9,8 +9,11 @@ import pytest
 import yaml
 
 from sitl_boat.scenario import ScenarioError, default_scenario, load_scenario
+from sitl_boat.sim import SimOptions, Simulation
 
-EXAMPLES = sorted((Path(__file__).resolve().parents[3] / "config" / "sim").glob("*.yaml"))
+ROOT = Path(__file__).resolve().parents[3]
+EXAMPLES = sorted((ROOT / "config" / "sim").glob("*.yaml"))
+EVERY_SCENARIO = EXAMPLES + sorted((ROOT / "tests" / "sitl").glob("**/*.yaml"))
 
 MINIMAL = {"home": {"lat_deg": 50.78, "lon_deg": -1.2}}
 
@@ -37,6 +40,14 @@ def test_example_files_load(path: Path) -> None:
     sc = load_scenario(path)
     assert sc.source == str(path)
     assert -90.0 <= sc.home.lat_deg <= 90.0
+
+
+@pytest.mark.parametrize("path", EVERY_SCENARIO, ids=lambda p: p.relative_to(ROOT).as_posix())
+def test_every_scenario_sets_only_parameters_the_simulator_has(path: Path) -> None:
+    """The autopilot checks `params:` at start-up (a Rover has no GUID_TIMEOUT, say)."""
+    sim = Simulation(load_scenario(path), SimOptions(listens=[], speedup=None))
+    for name, value in load_scenario(path).params.items():
+        assert sim.autopilot.params.get(name) == pytest.approx(value, rel=1e-6), name
 
 
 def test_islands_traffic_has_a_concave_island_and_two_vessels() -> None:
@@ -67,12 +78,12 @@ def test_lat_lon_variants_convert_to_local_metres(tmp_path: Path) -> None:
 
 def test_params_and_overrides_pass_through(tmp_path: Path) -> None:
     sc = load_scenario(write(tmp_path, with_(
-        params={"WP_SPEED": 2.5, "GUID_TIMEOUT": 3},
+        params={"WP_SPEED": 2.5, "WP_RADIUS": 3},
         boat={"top_speed_mps": 4.0, "max_turn_rate_degps": 40.0},
         environment={"seed": 42, "wind": {"speed_mps": 5, "from_deg": 90}},
         truth={"near_miss_m": 8.0},
     )))
-    assert dict(sc.params) == {"WP_SPEED": 2.5, "GUID_TIMEOUT": 3.0}
+    assert dict(sc.params) == {"WP_SPEED": 2.5, "WP_RADIUS": 3.0}
     assert sc.boat.top_speed_mps == 4.0
     assert sc.boat.max_turn_rate_radps == pytest.approx(math.radians(40.0))
     assert sc.seed == 42
