@@ -17,6 +17,7 @@ from typing import Any
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
+from support.events import Events
 
 from papf_companion.service.app import CompanionService
 from papf_companion.service.config import load_service_config
@@ -64,13 +65,13 @@ class Wall:
         return self.t
 
 
-@pytest.fixture
-def service(tmp_path: Path) -> tuple[CompanionService, list[Any], Wall]:
+def build_service(tmp_path: Path, guidance: str) -> tuple[CompanionService, list[Any], Wall]:
+    """A service 500 m short of its goal, with what it sends kept in a list."""
     cfg_path = tmp_path / "service.yaml"
     cfg_path.write_text(f"""
 origin: {{lat_deg: {LAT0}, lon_deg: {LON0}}}
 goals: {{waypoints: [{{x_m: 0.0, y_m: 500.0}}]}}
-guidance: {{engagement: wait}}
+guidance: {guidance}
 logs: {{tlog: false, events: false}}
 """)
     wall = Wall()
@@ -79,6 +80,11 @@ logs: {{tlog: false, events: false}}
     svc._send = sent.append  # type: ignore[method-assign]
     svc.transport = SimpleNamespace(send=lambda data: None, peer="test")  # type: ignore[assignment]
     return svc, sent, wall
+
+
+@pytest.fixture
+def service(tmp_path: Path) -> tuple[CompanionService, list[Any], Wall]:
+    return build_service(tmp_path, "{engagement: wait}")
 
 
 def feed(svc: CompanionService, wall: Wall, t_s: float, north_m: float, mode: int = 15,
@@ -213,22 +219,6 @@ PREARM = mavlink.MAV_SYS_STATUS_PREARM_CHECK
 REFUSAL = "Arm: AHRS: not using configured AHRS type"
 
 
-class Events:
-    """Stands in for the event log: keeps (kind, fields) in order."""
-
-    def __init__(self) -> None:
-        self.records: list[tuple[str, dict[str, Any]]] = []
-
-    def write(self, t_s: float, event: str, **fields: Any) -> None:
-        self.records.append((event, {"t_s": t_s, **fields}))
-
-    def close(self) -> None:
-        pass
-
-    def of(self, kind: str) -> list[dict[str, Any]]:
-        return [f for k, f in self.records if k == kind]
-
-
 def ekf(flags: int) -> Any:
     return _msg(mavlink.MAVLink_ekf_status_report_message(flags, 0.0, 0.0, 0.0, 0.0, 0.0))
 
@@ -262,18 +252,7 @@ def arm_requests(sent: list[Any]) -> list[Any]:
 
 
 def takeover_service(tmp_path: Path) -> tuple[CompanionService, list[Any], Wall, Events]:
-    cfg_path = tmp_path / "takeover.yaml"
-    cfg_path.write_text(f"""
-origin: {{lat_deg: {LAT0}, lon_deg: {LON0}}}
-goals: {{waypoints: [{{x_m: 0.0, y_m: 500.0}}]}}
-guidance: {{engagement: takeover, arm: true}}
-logs: {{tlog: false, events: false}}
-""")
-    wall = Wall()
-    svc = CompanionService(load_service_config(cfg_path), wall=wall)
-    sent: list[Any] = []
-    svc._send = sent.append  # type: ignore[method-assign]
-    svc.transport = SimpleNamespace(send=lambda data: None, peer="test")  # type: ignore[assignment]
+    svc, sent, wall = build_service(tmp_path, "{engagement: takeover, arm: true}")
     events = Events()
     svc.events = events  # type: ignore[assignment]
     return svc, sent, wall, events

@@ -17,6 +17,7 @@ from typing import Any
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
+from support.events import Events
 
 from papf_companion.service import app as app_module
 from papf_companion.service.app import EXIT_LINGER_S, CompanionService
@@ -66,25 +67,6 @@ class Wall:
 
     def __call__(self) -> float:
         return self.t
-
-
-class Events:
-    """Stands in for the event log: keeps (kind, fields) in order."""
-
-    def __init__(self) -> None:
-        self.records: list[tuple[str, dict[str, Any]]] = []
-
-    def write(self, t_s: float, event: str, **fields: Any) -> None:
-        self.records.append((event, {"t_s": t_s, **fields}))
-
-    def close(self) -> None:
-        pass
-
-    def kinds(self) -> list[str]:
-        return [k for k, _ in self.records]
-
-    def of(self, kind: str) -> list[dict[str, Any]]:
-        return [f for k, f in self.records if k == kind]
 
 
 Harness = tuple[CompanionService, list[Any], Wall, Events]

@@ -11,8 +11,9 @@ from typing import Any
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
+from support.fakelink import FakeLink as _FakeLink
 
-from sitl_boat.autopilot import MavCodec, Outgoing
+from sitl_boat.autopilot import Outgoing
 from sitl_boat.cli import make_simulation
 from sitl_boat.link import LinkEvent
 from sitl_boat.lockstep import DEFAULT_TIMEOUT_S, Lockstep
@@ -205,13 +206,6 @@ def test_the_autopilot_does_not_answer_a_response(harness) -> None:
 # -- the Simulation's handshake --------------------------------------------------------------
 
 
-class _FakeLink:
-    def __init__(self) -> None:
-        self.codec = MavCodec()
-        self.sent: list[bytes] = []
-
-    def send(self, data: bytes) -> None:
-        self.sent.append(data)
 
 
 def _decode(data: list[bytes]) -> list[Any]:

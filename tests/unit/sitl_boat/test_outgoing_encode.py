@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
+from support.fakelink import FakeLink as _FakeLink
 
 from sitl_boat.autopilot import MavCodec, Outgoing
 from sitl_boat.scenario import default_scenario
@@ -43,13 +44,6 @@ def test_codec_numbers_frames_and_drops_unpackable_ones() -> None:
     assert codec.encode(hb)[4] == 3  # the dropped message used no sequence number
 
 
-class _FakeLink:
-    def __init__(self) -> None:
-        self.codec = MavCodec()
-        self.sent: list[bytes] = []
-
-    def send(self, data: bytes) -> None:
-        self.sent.append(data)
 
 
 def test_simulation_counts_and_drops_a_bad_message_and_keeps_sending(tmp_path) -> None:
