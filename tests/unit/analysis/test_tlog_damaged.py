@@ -137,13 +137,13 @@ def test_every_byte_of_padding_is_counted(pad: int) -> None:
     # A log with zeros appended (a recorder that preallocated its file): after the last
     # record, 8 bytes are read as a stamp, junk follows, then the stamp search runs to the end.
     data = simple_log(seconds=3, rate_hz=5) + bytes(pad)
-    start = time.perf_counter()
+    start = time.process_time()  # this process's CPU: other work on the cores does not count
     scan = scan_tlog_bytes(data)
-    elapsed = time.perf_counter() - start
+    elapsed = time.process_time() - start
     assert scan.message_total == 15 + 15 + 3
     assert scan.junk_bytes > 0 and scan.timestamp_rescans == 1
     assert 8 + scan.junk_bytes + scan.timestamp_scan_bytes == pad
-    assert elapsed < 0.5  # megabytes of junk are not a Python loop per byte
+    assert elapsed < 0.5  # CPU s: megabytes of junk are not a Python loop per byte
 
 
 def test_padding_reaches_the_summary() -> None:
