@@ -56,7 +56,6 @@ def run_once(scenario: Path) -> dict[str, float]:
         port = int(line.split("tcp:127.0.0.1:")[1].split()[0])
         t0 = time.perf_counter()
         cfg = service_config_for(scenario, DEFAULT_CONFIG, f"tcp:127.0.0.1:{port}", None, out)
-        cfg["logs"]["tlog"] = True
         (out / "service.yaml").write_text(yaml.safe_dump(cfg, sort_keys=False))
         service = subprocess.Popen(
             [str(BIN / "papf-companion"), "run", "--config", str(out / "service.yaml"),

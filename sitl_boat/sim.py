@@ -249,8 +249,7 @@ class Simulation:
                     continue
                 wait = self.clock.wall_wait_s()
                 self._handle(self.hub.poll(wait))
-                while not self.clock.lockstep and self.clock.wall_wait_s() > 0.0 \
-                        and not self._stop:
+                while self.clock.wall_wait_s() > 0.0 and not self._stop:
                     self._handle(self.hub.poll(self.clock.wall_wait_s()))
                 self.frame()
         finally:

@@ -168,13 +168,13 @@ class CompanionService:
         self._behind_count = 0
         self._position_lag_s = 0.0
         self._release_at_s: float | None = None
+        """Stopping: before this vehicle time the service may not leave (see _may_leave)."""
         self._planner_cpu_s = 0.0
         self._last_timesync_s: float | None = None
         self._lockstep_warned = False
         self._batching = False
         self._cycle_pending = False
         self._cpu_start_s = time.process_time()
-        """Lockstep: past this vehicle time the service stops answering (it is leaving)."""
         log_dir = log_dir if log_dir is not None else cfg.logs.dir
         self.log_dir = log_dir
         self.tlog = TlogWriter(log_dir / "companion.tlog") if (log_dir and cfg.logs.tlog) else None
