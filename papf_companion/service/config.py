@@ -17,9 +17,11 @@ from typing import Any
 
 from shapely.geometry import Polygon
 
+from papf_companion.chart.geojson import Area, GeoJsonOptions
 from papf_companion.config.errors import ConfigError
 from papf_companion.config.scenario import planner_params
 from papf_companion.config.yamlio import Section, load_yaml
+from papf_companion.hull import Hull
 from papf_companion.planning import PlannerParams, Variant
 
 COMMAND_KINDS = ("attitude", "velocity")
@@ -132,6 +134,18 @@ class ChartConfig:
     margin_m: float = 2.0
     """Static safety margin: outlines are grown by this before planning."""
     source: str = ""
+    line_width_m: float = 4.0
+    """GeoJSON: full width of a LineString feature without its own `width_m`."""
+    point_radius_m: float = 2.0
+    """GeoJSON: radius of a Point feature without its own `radius_m`."""
+    simplify_tolerance_m: float = 0.5
+    """GeoJSON: simplified outlines stay within this of the drawn ones (<= margin_m)."""
+    area: Area | None = None
+    """GeoJSON: the area of operation; None keeps everything."""
+    query_range_m: float | None = None
+    """Obstacles within this of the boat are planned on (None: planner_range_m(planner))."""
+    warnings: tuple[str, ...] = ()
+    """What the chart reader repaired (invalid outlines, filled holes)."""
 
 
 @dataclass(frozen=True)
@@ -153,6 +167,8 @@ class ServiceConfig:
     goals: GoalsConfig = field(default_factory=GoalsConfig)
     origin: tuple[float, float] | None = None
     chart: ChartConfig = field(default_factory=ChartConfig)
+    hull: Hull = field(default_factory=Hull)
+    """The own hull (papf_companion.hull.Hull): size and GPS antenna offset."""
     planner: PlannerParams = field(default_factory=PlannerParams)
     contacts: dict[str, float] = field(default_factory=dict)
     """Overrides for the moving-obstacle parameters (MovingParams field -> value)."""
@@ -345,21 +361,30 @@ def _chart(sec: Section | None, origin: tuple[float, float] | None, base: Path,
     The frame's origin is `origin:` when given, else the chart file's own origin (its
     `home:`). Obstacles of a chart file with another origin are carried over through WGS84.
     """
-    from papf_companion.chart import load_chart, parse_obstacles
+    from papf_companion.chart import is_geojson, load_chart, parse_obstacles
     from papf_companion.geodesy import LocalFrame
 
     if sec is None:
         return ChartConfig(), origin
     margin = sec.number("margin_m", ChartConfig.margin_m, min_value=0.0, max_value=1e3)
+    options = _geojson_options(sec, margin)
+    d = ChartConfig()
+    query_range = (sec.number("query_range_m", min_value=1.0, max_value=1e5)
+                   if sec.has("query_range_m") else d.query_range_m)
     names: list[str] = []
     polygons: list[Polygon] = []
     sources: list[str] = []
+    warnings: tuple[str, ...] = ()
     if sec.has("file"):
         rel = sec.text("file")
         path = (base / rel) if not Path(rel).is_absolute() else Path(rel)
         if not path.is_file():
             sec.fail("file", f"no such file {str(path)!r}", "give a path relative to this file")
-        chart = load_chart(path)
+        if is_geojson(path) and origin is None:
+            sec.fail("file", "is a GeoJSON chart, which has no origin for local metres",
+                     "add `origin: {lat_deg, lon_deg}` at the top level")
+        chart = load_chart(path, origin=origin, options=options)
+        warnings = chart.warnings
         sources.append(str(path))
         if origin is None:
             origin = (chart.origin_lat_deg, chart.origin_lon_deg)
@@ -387,7 +412,59 @@ def _chart(sec: Section | None, origin: tuple[float, float] | None, base: Path,
         sec.fail("obstacles", f"obstacle name {dupes[0]!r} appears twice",
                  "give every obstacle a unique name")
     sec.done()
-    return ChartConfig(tuple(names), tuple(polygons), margin, ", ".join(sources)), origin
+    return ChartConfig(tuple(names), tuple(polygons), margin, ", ".join(sources),
+                       options.line_width_m, options.point_radius_m,
+                       options.simplify_tolerance_m, options.area, query_range,
+                       warnings), origin
+
+
+def _geojson_options(sec: Section, margin_m: float) -> GeoJsonOptions:
+    """How a GeoJSON chart is read: buffer widths, simplification and the area."""
+    d = ChartConfig()
+    tolerance = sec.number("simplify_tolerance_m", min(d.simplify_tolerance_m, margin_m),
+                           min_value=0.0, max_value=100.0)
+    if tolerance > margin_m:
+        sec.fail("simplify_tolerance_m", f"{tolerance:g} m exceeds margin_m {margin_m:g} m: a "
+                 "simplified outline could cut into the real one by more than the margin",
+                 "keep simplify_tolerance_m <= margin_m")
+    area = None
+    asec = sec.section("area", required=False)
+    if asec is not None:
+        values = (asec.number("south_deg", min_value=-90.0, max_value=90.0),
+                  asec.number("west_deg", min_value=-180.0, max_value=180.0),
+                  asec.number("north_deg", min_value=-90.0, max_value=90.0),
+                  asec.number("east_deg", min_value=-180.0, max_value=180.0))
+        try:
+            area = Area(*values)
+        except ValueError as exc:
+            asec.fail("", str(exc), "give the box's south < north and west < east edges")
+        asec.done()
+    return GeoJsonOptions(
+        line_width_m=sec.number("line_width_m", d.line_width_m, min_value=0.0,
+                                min_exclusive=True, max_value=1e3),
+        point_radius_m=sec.number("point_radius_m", d.point_radius_m, min_value=0.0,
+                                  min_exclusive=True, max_value=1e3),
+        simplify_tolerance_m=tolerance,
+        area=area,
+    )
+
+
+def _hull(sec: Section | None) -> Hull:
+    """The own hull: length, beam and where the GPS antenna sits on it."""
+    d = Hull()
+    if sec is None:
+        return d
+    length = sec.number("length_m", d.length_m, min_value=0.2, max_value=50.0)
+    beam = sec.number("beam_m", d.beam_m, min_value=0.1, max_value=20.0)
+    if beam > length:
+        sec.fail("beam_m", f"{beam:g} m is wider than length_m {length:g} m",
+                 "give the overall length and the beam (width) in metres")
+    forward = sec.number("antenna_forward_m", d.antenna_forward_m, min_value=-length / 2,
+                         max_value=length / 2)
+    starboard = sec.number("antenna_starboard_m", d.antenna_starboard_m,
+                           min_value=-beam / 2, max_value=beam / 2)
+    sec.done()
+    return Hull(length, beam, forward, starboard)
 
 
 def _overrides(sec: Section | None, cls: type, what: str) -> dict[str, float]:
@@ -489,6 +566,7 @@ def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceC
         goals=goals,
         origin=origin,
         chart=chart,
+        hull=_hull(top.section("hull", required=False)),
         planner=planner,
         contacts=_overrides(top.section("contacts", required=False), _moving_params_cls(),
                             "contacts"),

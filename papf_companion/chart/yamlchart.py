@@ -2,7 +2,8 @@
 
 One file can drive the simulator, the service and the log analyser: `load_chart` reads the
 origin (`home:` as the simulator writes it, or `origin:`) and the `obstacles:` list, and ignores
-every other top-level section (traffic, environment, ...) since those belong to the simulator.
+every other top-level section (traffic, environment, ...) since those belong to the simulator,
+except `chart:`, which links a GeoJSON chart both the simulator and the service read.
 Each obstacle is `{name, circle | polygon | circle_ll | polygon_ll}`; lat/lon shapes are brought
 into the local frame about the origin, circles become 64-gons (`circle_polygon`, the same
 outline the simulator uses), and every mistake is a ConfigError naming file, key path and line.
@@ -10,55 +11,28 @@ outline the simulator uses), and every mistake is a ConfigError naming file, key
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from shapely.geometry import Polygon
 from shapely.validation import explain_validity
 
+from papf_companion.chart.geojson import GeoJsonOptions, read_geojson
+from papf_companion.chart.model import Chart
 from papf_companion.config.errors import ConfigError
 from papf_companion.config.yamlio import Section, load_yaml
 from papf_companion.geodesy import LocalFrame
-from papf_companion.planning.obstacles import ObstacleSet, circle_polygon
+from papf_companion.planning.obstacles import circle_polygon
 
 LIMIT_M = 1e6
 """Local coordinates beyond 1000 km of the origin are a units mistake."""
 MAX_RADIUS_M = 1e4
 MAX_NAME_CHARS = 64
 SHAPE_KEYS = ("circle", "polygon", "circle_ll", "polygon_ll")
-MARGIN_QUAD_SEGMENTS = 8
-"""Round-join resolution of the safety margin: chords sag at most 0.5 % of the margin."""
-
-
-@dataclass(frozen=True)
-class Chart:
-    """Named obstacle outlines in local ENU metres about the origin."""
-
-    origin_lat_deg: float
-    origin_lon_deg: float
-    names: tuple[str, ...]
-    polygons: tuple[Polygon, ...]
-    origin_alt_m: float = 0.0
-    source: str = ""
-
-    def frame(self) -> LocalFrame:
-        """The local frame the polygons are expressed in."""
-        return LocalFrame(self.origin_lat_deg, self.origin_lon_deg, self.origin_alt_m)
-
-    def obstacle_set(self, margin_m: float = 0.0) -> ObstacleSet:
-        """The outlines grown by a safety margin (round joins), ready for the planner."""
-        if not math.isfinite(margin_m) or margin_m < 0.0:
-            raise ValueError(f"margin_m must be a finite number >= 0, got {margin_m!r}")
-        if margin_m == 0.0:
-            return ObstacleSet(self.polygons, self.names)
-        grown = [p.buffer(margin_m, quad_segs=MARGIN_QUAD_SEGMENTS) for p in self.polygons]
-        return ObstacleSet(grown, self.names)
-
-
 def _nearest_line(lines: Mapping[str, int], path: str) -> int | None:
     """The line of `path`, else of its closest ancestor (a missing key has no line)."""
     probe = path
@@ -209,8 +183,35 @@ def _origin(top: Section) -> tuple[float, float, float]:
     return lat, lon, alt
 
 
-def load_chart(path: str | Path) -> Chart:
-    """Read a chart (or simulator scenario) file; every problem is a ConfigError."""
+def _linked_geojson(top: Section, base: Path, frame: LocalFrame,
+                   options: GeoJsonOptions | None) -> tuple[list[str], list[Polygon], list[str]]:
+    """The obstacles of the GeoJSON chart a `chart: {file, line_width_m, point_radius_m}`
+    section names (the simulator reads the same section, so both see the same world)."""
+    sec = top.section("chart", required=False)
+    if sec is None:
+        return [], [], []
+    opts = options or GeoJsonOptions()
+    rel = sec.text("file")
+    path = Path(rel) if Path(rel).is_absolute() else base / rel
+    if not path.is_file():
+        sec.fail("file", f"no such file {str(path)!r}",
+                 "give the GeoJSON chart's path relative to this file")
+    opts = dataclasses.replace(
+        opts,
+        line_width_m=sec.number("line_width_m", opts.line_width_m, min_value=0.0,
+                                min_exclusive=True, max_value=1e3),
+        point_radius_m=sec.number("point_radius_m", opts.point_radius_m, min_value=0.0,
+                                  min_exclusive=True, max_value=1e3),
+    )
+    sec.done()
+    return read_geojson(path, frame, opts)
+
+
+def load_yaml_chart(path: str | Path, options: GeoJsonOptions | None = None) -> Chart:
+    """Read a chart (or simulator scenario) file; every problem is a ConfigError.
+
+    `options` apply to the GeoJSON chart a `chart:` section links (its own widths win).
+    """
     file = str(path)
     data, lines = load_yaml(path)
     top = Section(data, "", file, lines)
@@ -220,11 +221,20 @@ def load_chart(path: str | Path) -> Chart:
     except ValueError as exc:  # unreachable after the range checks; kept for a clear message
         raise ConfigError(file, "origin", str(exc), "fix the origin") from None
     items = parse_obstacles(top.raw("obstacles"), "obstacles", file, lines, frame)
+    names = [n for n, _ in items]
+    polygons = [p for _, p in items]
+    more_names, more_polygons, warnings = _linked_geojson(
+        top, Path(path).resolve().parent, frame, options)
+    clash = set(names) & set(more_names)
+    if clash:
+        top.fail("chart.file", f"obstacle name {sorted(clash)[0]!r} is both in `obstacles:` "
+                 "and in the GeoJSON chart", "rename one of them")
     return Chart(
         origin_lat_deg=lat,
         origin_lon_deg=lon,
-        names=tuple(n for n, _ in items),
-        polygons=tuple(p for _, p in items),
+        names=tuple(names + more_names),
+        polygons=tuple(polygons + more_polygons),
         origin_alt_m=alt,
         source=file,
+        warnings=tuple(warnings),
     )
