@@ -24,6 +24,7 @@ import yaml
 from shapely.geometry import Point, Polygon
 from shapely.validation import explain_validity
 
+from sitl_boat.chart import ChartFileError, read_chart
 from sitl_boat.dynamics import BoatParams
 from sitl_boat.environment import EnvironmentParams
 from sitl_boat.geodesy import LocalFrame
@@ -306,7 +307,32 @@ _TOP_KEYS = {
     "environment": "current, wind, noise", "sensors": "GPS lock and rate",
     "boat": "BoatParams overrides", "params": "autopilot parameters", "truth": "truth log",
     "task": "the companion's goals (read by papf-companion demo; the simulator ignores it)",
+    "chart": "a GeoJSON chart of further obstacles",
 }
+
+
+def _chart(chk: _Checker, raw: Any, frame: LocalFrame, source: str) -> tuple[Obstacle, ...]:
+    """The obstacles of the GeoJSON chart `chart: {file, line_width_m, point_radius_m}`."""
+    if raw is None:
+        return ()
+    d = chk.mapping(raw, "chart", {"file": "GeoJSON path, relative to this file",
+                                   "line_width_m": "", "point_radius_m": ""})
+    rel = chk.string(d, "file", "chart", max_len=4096)
+    path = Path(rel) if Path(rel).is_absolute() or source.startswith("<") else (
+        Path(source).resolve().parent / rel)
+    if not path.is_file():
+        raise chk.fail("chart.file", f"no such file {str(path)!r}",
+                       "give the GeoJSON chart's path relative to the scenario file")
+    try:
+        return read_chart(
+            path, frame,
+            chk.number(d, "line_width_m", "chart", lo=0.0, lo_open=True, hi=1e3, unit="m",
+                       default=4.0),
+            chk.number(d, "point_radius_m", "chart", lo=0.0, lo_open=True, hi=1e3, unit="m",
+                       default=2.0))
+    except ChartFileError as exc:
+        raise chk.fail("chart.file", f"{path}: {exc}",
+                       "fix the chart (RFC 7946 GeoJSON, [lon, lat] in WGS84)") from None
 
 
 def _home(chk: _Checker, raw: Any) -> Home:
@@ -387,6 +413,16 @@ def _obstacles(chk: _Checker, raw: Any, frame: LocalFrame) -> tuple[Obstacle, ..
                                "self-crossings or repeated points")
         out.append(Obstacle(name=name, polygon=poly))
     return tuple(out)
+
+
+def _unique(chk: _Checker, obstacles: tuple[Obstacle, ...]) -> tuple[Obstacle, ...]:
+    seen: set[str] = set()
+    for o in obstacles:
+        if o.name in seen:
+            raise chk.fail("chart.file", f"obstacle name {o.name!r} is both in 'obstacles:' "
+                           "and in the chart", "rename one of them")
+        seen.add(o.name)
+    return obstacles
 
 
 _VESSEL_KEYS = {
@@ -591,7 +627,8 @@ def scenario_from_dict(data: Any, source: str = "<dict>",
         name=chk.string(d, "name", "", max_len=100, default=Path(source).stem),
         home=home,
         start=_start(chk, d.get("start"), home, frame),
-        obstacles=_obstacles(chk, d.get("obstacles"), frame),
+        obstacles=_unique(chk, _obstacles(chk, d.get("obstacles"), frame)
+                          + _chart(chk, d.get("chart"), frame, source)),
         traffic=_traffic(chk, d.get("traffic"), frame),
         environment=env,
         sensors=_sensors(chk, d.get("sensors")),

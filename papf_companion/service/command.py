@@ -51,6 +51,8 @@ def check_command(args: argparse.Namespace) -> int:
           f"{cfg.guidance.rate_hz:g} Hz via {cfg.guidance.command}, engagement "
           f"{cfg.guidance.engagement}, goals: {goals}, {len(cfg.chart.polygons)} static "
           f"obstacle(s)")
+    for warning in cfg.chart.warnings:  # repairs the chart reader made: worth a look
+        print(f"papf-companion: chart warning: {warning}", file=sys.stderr)
     return 0
 
 

@@ -113,3 +113,34 @@ def test_bad_hull_keys_name_the_key(tmp_path: Path, hull: str, key: str, words: 
         load_service_config(config(tmp_path, "", f"hull: {hull}\n"))
     assert info.value.key == key
     assert words in str(info.value)
+
+
+def test_check_config_prints_the_chart_repairs(tmp_path: Path,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    from papf_companion.cli import main
+
+    bowtie = [lonlat(0, 500), lonlat(20, 520), lonlat(20, 500), lonlat(0, 520), lonlat(0, 500)]
+    path = config(tmp_path, "")
+    data = json.loads((tmp_path / "charts" / "harbour.geojson").read_text())
+    data["features"].append({"type": "Feature", "properties": {"name": "bow tie"},
+                             "geometry": {"type": "Polygon", "coordinates": [bowtie]}})
+    (tmp_path / "charts" / "harbour.geojson").write_text(json.dumps(data))
+    assert main(["check-config", str(path)]) == 0
+    err = capsys.readouterr().err
+    assert "chart warning: features[3] ('bow tie')" in err and "make_valid" in err
+
+
+def test_the_example_config_and_scenario_share_their_chart() -> None:
+    from papf_companion.chart import load_chart
+    from sitl_boat.scenario import load_scenario
+
+    root = Path(__file__).resolve().parents[3] / "config" / "examples" / "portsmouth"
+    cfg = load_service_config(root / "service.yaml")
+    sim = load_scenario(root / "sim.yaml")
+    chart = load_chart(root / "sim.yaml")
+    assert cfg.chart.names == tuple(o.name for o in sim.obstacles) == chart.names
+    assert len(cfg.chart.names) == 7 and cfg.chart.warnings == ()
+    for mine, truth in zip(chart.polygons, sim.obstacles, strict=True):
+        # the planner's simplified outline stays within its tolerance of the simulator's
+        assert mine.hausdorff_distance(truth.polygon) <= cfg.chart.simplify_tolerance_m + 0.05
+    assert cfg.hull == Hull(2.0, 1.0, -0.6, 0.0)
