@@ -108,3 +108,15 @@ def test_a_step_on_the_subset_steers_as_a_step_on_the_whole_chart(seed: int) -> 
                                        - full.heading_desired_enu_rad)))
         compared += 1
     assert worst < math.radians(0.5)
+
+
+def test_nothing_in_range_is_an_empty_set_the_planner_takes() -> None:
+    index = ChartIndex(ObstacleSet([circle_polygon(0.0, 0.0, 5.0)]))
+    empty = index.in_range(1000.0, 1000.0, 100.0)
+    assert len(empty) == 0
+    out, _ = plan(PlannerInputs(OwnShip(1000.0, 1000.0, 0.0, 2.0), Goal(1100.0, 1000.0, 5.0),
+                                empty), PlannerParams())
+    assert out.status is Status.OK
+    assert len(ChartIndex(ObstacleSet([])).in_range(0.0, 0.0, 10.0)) == 0
+    with pytest.raises(ValueError, match="range_m"):
+        index.in_range(0.0, 0.0, math.nan)
