@@ -110,10 +110,12 @@ def build_parser() -> argparse.ArgumentParser:
     from papf_companion import demo
     from papf_companion.analysis import command as analysis_command
     from papf_companion.service import command as service_command
+    from papf_companion.suite import command as suite_command
 
     service_command.register(sub)
     demo.register(sub)
     analysis_command.register(sub)
+    suite_command.register(sub)
     return parser
 
 
