@@ -93,7 +93,7 @@ generators:
            targets: [{course_deg: 15}, {course_deg: 345}, {course_deg: 225}]}
         - {name: imazu-20, situation: overtaking + two crossing from starboard,
            targets: [{course_deg: 0, speed_mps: 1.0}, {course_deg: 345}, {course_deg: 270}]}
-        - {name: imazu-21, situation: crossing from starboard + port + starboard,
+        - {name: imazu-21, situation: crossing from starboard + from port + from starboard,
            targets: [{course_deg: 345}, {course_deg: 15}, {course_deg: 270}]}
         - {name: imazu-22, situation: overtaking + two crossing from starboard,
            targets: [{course_deg: 0, speed_mps: 1.0}, {course_deg: 315}, {course_deg: 270}]}
