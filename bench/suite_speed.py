@@ -7,7 +7,8 @@ worker count it reports
 * `runs_per_wall_hour`: finished runs over the wall time of the whole batch (a local Ray's
   start-up included);
 * `sim_s_per_wall_s`: simulated seconds of all runs over that wall time, and
-  `sim_s_per_wall_s_per_worker`, the same divided by the worker count;
+  `sim_s_per_wall_s_per_core`, the same divided by the worker count (a run, simulator
+  and service taking turns in lockstep, keeps about one core busy);
 * `speedup_2_over_1`: how the batch's wall time scales from 1 to 2 workers.
 
     python bench/suite_speed.py [--cases imazu-01,imazu-02,...|--all] [--json]
@@ -50,7 +51,7 @@ def measure(backend: str, workers: int, only: str | None) -> dict[str, Any]:
             "sim_s": round(sim_s, 1),
             "runs_per_wall_hour": round(len(rows) / wall_s * 3600.0, 1),
             "sim_s_per_wall_s": round(sim_s / wall_s, 2),
-            "sim_s_per_wall_s_per_worker": round(sim_s / wall_s / workers, 2)}
+            "sim_s_per_wall_s_per_core": round(sim_s / wall_s / workers, 2)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -70,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
             if not args.json:
                 print(f"{backend:>9} x{workers}: {r['runs']} runs in {r['wall_s']:.1f} s wall "
                       f"-> {r['runs_per_wall_hour']:.0f} runs/h, {r['sim_s_per_wall_s']:.1f} sim "
-                      f"s per wall s ({r['sim_s_per_wall_s_per_worker']:.1f} per worker)",
+                      f"s per wall s ({r['sim_s_per_wall_s_per_core']:.1f} per core)",
                       file=sys.stderr, flush=True)
     scaling = {}
     for backend in args.backends.split(","):
@@ -78,16 +79,17 @@ def main(argv: list[str] | None = None) -> int:
         two = next(r for r in results if r["backend"] == backend and r["workers"] == 2)
         scaling[backend] = round(one["wall_s"] / two["wall_s"], 2)
     doc = {"suite": "imazu", "cases": "all" if args.all else args.cases,
-           "cpu_cores": os.cpu_count(), "results": results, "speedup_2_over_1": scaling}
+           "cpu_cores": os.cpu_count(),
+           "load_average_1min_at_end": round(os.getloadavg()[0], 2), "results": results, "speedup_2_over_1": scaling}
     if args.json:
         print(json.dumps(doc))
     else:
         print("\n| backend | workers | runs | wall s | runs per wall hour | sim s per wall s | "
-              "per worker |\n|---|---|---|---|---|---|---|")
+              "per core |\n|---|---|---|---|---|---|---|")
         for r in results:
             print(f"| {r['backend']} | {r['workers']} | {r['runs']} | {r['wall_s']:.1f} | "
                   f"{r['runs_per_wall_hour']:.0f} | {r['sim_s_per_wall_s']:.1f} | "
-                  f"{r['sim_s_per_wall_s_per_worker']:.1f} |")
+                  f"{r['sim_s_per_wall_s_per_core']:.1f} |")
         print("\nspeed-up from 1 to 2 workers (wall time ratio): "
               + ", ".join(f"{k} {v:.2f}x" for k, v in scaling.items()))
     return 0 if all(r["errors"] == 0 for r in results) else 1

@@ -238,10 +238,11 @@ def _scoring(f: Fields, raw: Any) -> Scoring:
 def _check_scenario(f: Fields, name: str, scen: dict[str, Any]) -> None:
     from sitl_boat.scenario import ScenarioError, scenario_from_dict
 
+    source = f"{f.file}: run {name}"
     try:
-        scenario_from_dict(scen, source=f"{f.file}: run {name}")
+        scenario_from_dict(scen, source=source)
     except ScenarioError as exc:
-        raise ConfigError(f.file, f"run {name}", str(exc).split(": ", 1)[-1]) from None
+        raise ConfigError(f.file, f"run {name}", str(exc).removeprefix(source + ": ")) from None
     task = scen.get("task") or {}
     goals = task.get("goals") if isinstance(task, dict) else None
     if not goals:
