@@ -80,7 +80,8 @@ def main(argv: list[str] | None = None) -> int:
         scaling[backend] = round(one["wall_s"] / two["wall_s"], 2)
     doc = {"suite": "imazu", "cases": "all" if args.all else args.cases,
            "cpu_cores": os.cpu_count(),
-           "load_average_1min_at_end": round(os.getloadavg()[0], 2), "results": results, "speedup_2_over_1": scaling}
+           "load_average_1min_at_end": round(os.getloadavg()[0], 2), "results": results,
+           "speedup_2_over_1": scaling}
     if args.json:
         print(json.dumps(doc))
     else:

@@ -13,13 +13,13 @@ from papf_companion.suite.plots import plot_sweep, runs_to_plot
 from papf_companion.suite.progress import Progress, format_duration
 from papf_companion.suite.report import totals, write_outputs
 from papf_companion.suite.score import ROW_FIELDS, error_row, severity, straight_m
+from papf_companion.suite.spec import RunSpec
 from papf_companion.suite.sweep import (
     combinations,
     combo_scores,
     parse_param,
     sweep_runs,
 )
-from papf_companion.suite.spec import RunSpec
 
 
 def row(name, *, ok=True, collisions=0, near=0, reached=True, colregs_fail=0, min_vessel=20.0):
