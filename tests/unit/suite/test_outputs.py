@@ -119,3 +119,23 @@ def test_sweep_runs_and_scores_per_combination(tmp_path: Path):
     assert scores[1]["colregs_pass_rate"] == 0.0 and scores[0]["mean_path_ratio"] == 1.0
     plot_sweep(tmp_path / "sweep.png", scores, ["planner.k_rep"])
     assert (tmp_path / "sweep.png").stat().st_size > 10_000
+
+
+def test_one_worker_runs_in_order_and_reports_each(monkeypatch):
+    from papf_companion.suite import runner
+
+    monkeypatch.setattr(runner, "run_task", lambda t: {"row": row(t), "encounters": []})
+    seen = []
+    results = runner.run_tasks(["a", "b", "c"], workers=1, on_done=lambda r: seen.append(
+        r["row"]["run"]))
+    assert [r["row"]["run"] for r in results] == ["a", "b", "c"] == seen
+
+
+def test_ray_is_started_small_locally_and_joined_on_a_cluster():
+    from papf_companion.suite.runner import RAY_LOCAL_OBJECT_STORE_BYTES, ray_init_kwargs
+
+    local = ray_init_kwargs("auto", 2)
+    assert local["num_cpus"] == 2 and "address" not in local
+    assert local["object_store_memory"] == RAY_LOCAL_OBJECT_STORE_BYTES
+    assert local["include_dashboard"] is False
+    assert ray_init_kwargs("ray://head:10001", 2)["address"] == "ray://head:10001"
