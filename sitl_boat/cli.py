@@ -52,6 +52,9 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lockstep-timeout-s", type=float, default=DEFAULT_TIMEOUT_S, metavar="S",
                    help="lockstep: wall seconds a joined client may take to answer before "
                         f"the simulation goes on without it (default {DEFAULT_TIMEOUT_S:g})")
+    p.add_argument("--nmea-out", metavar="udp:HOST:PORT",
+                   help="also send the traffic's AIS reports here as NMEA AIVDM (overrides the "
+                        "scenario's nmea_out)")
     p.add_argument("--home", metavar="LAT,LON,ALT,HDG", help="override the scenario home")
     p.add_argument("--seed", type=int, help="override the scenario's random seed")
     p.add_argument("--duration-s", type=float, metavar="T",
@@ -102,6 +105,16 @@ def make_simulation(argv: list[str] | None = None) -> Simulation:
         _fail(str(exc))
     except OSError as exc:
         _fail(f"--scenario {args.scenario}: {exc.strerror or exc}")
+    nmea_text = args.nmea_out or scenario.nmea_out
+    nmea_out = None
+    if nmea_text:
+        try:
+            nmea_out = parse_endpoint(nmea_text)
+        except EndpointError as exc:
+            _fail(f"--nmea-out {exc}")
+        if nmea_out.kind != "udp":
+            _fail(f"--nmea-out {nmea_out}: only udp:HOST:PORT is supported, e.g. "
+                  "--nmea-out udp:127.0.0.1:10110")
     if args.home:
         home = _parse_home(args.home)
         start = dataclasses.replace(scenario.start, heading_rad=math.radians(home.heading_deg))
@@ -109,7 +122,8 @@ def make_simulation(argv: list[str] | None = None) -> Simulation:
     speedup = None if args.lockstep else (args.speedup if args.speedup is not None else 1.0)
     options = SimOptions(listens=listens, outs=outs, speedup=speedup,
                          duration_s=args.duration_s, seed=args.seed, truth_path=args.truth,
-                         tlog_path=args.tlog, lockstep_timeout_s=args.lockstep_timeout_s)
+                         tlog_path=args.tlog, lockstep_timeout_s=args.lockstep_timeout_s,
+                         nmea_out=nmea_out)
     scenario, options, settle = apply_sim_overrides(
         scenario, options, speedup_from_cli=args.speedup is not None or args.lockstep)
     try:

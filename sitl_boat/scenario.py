@@ -79,6 +79,8 @@ class Scenario:
     params: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
     """Autopilot parameter overrides (e.g. WP_SPEED), passed through unvalidated by name."""
     truth: TruthConfig = field(default_factory=TruthConfig)
+    nmea_out: str | None = None
+    """`udp:HOST:PORT`: also send the traffic's AIS reports there as NMEA AIVDM."""
     source: str = "<default>"
     """The file it came from."""
 
@@ -306,6 +308,7 @@ _TOP_KEYS = {
     "environment": "current, wind, noise", "sensors": "GPS lock and rate",
     "boat": "BoatParams overrides", "params": "autopilot parameters", "truth": "truth log",
     "task": "the companion's goals (read by papf-companion demo; the simulator ignores it)",
+    "nmea_out": "udp:HOST:PORT for the traffic as NMEA AIVDM",
 }
 
 
@@ -573,6 +576,22 @@ def _truth(chk: _Checker, raw: Any) -> TruthConfig:
 # Entry points
 # --------------------------------------------------------------------------------------------
 
+def _nmea_out(chk: _Checker, raw: Any) -> str | None:
+    if raw is None:
+        return None
+    from sitl_boat.link import EndpointError, parse_endpoint
+
+    try:
+        ep = parse_endpoint(str(raw)) if isinstance(raw, str) else None
+    except EndpointError as exc:
+        raise chk.fail("nmea_out", str(exc), "write e.g. 'nmea_out: udp:127.0.0.1:10110'") \
+            from None
+    if ep is None or ep.kind != "udp":
+        raise chk.fail("nmea_out", f"expected udp:HOST:PORT, got {raw!r}",
+                       "write e.g. 'nmea_out: udp:127.0.0.1:10110'")
+    return str(raw)
+
+
 def scenario_from_dict(data: Any, source: str = "<dict>",
                        lines: Mapping[str, int] | None = None) -> Scenario:
     """Validate already-parsed scenario data (what the YAML file holds)."""
@@ -598,6 +617,7 @@ def scenario_from_dict(data: Any, source: str = "<dict>",
         boat=boat,
         params=_params(chk, d.get("params")),
         truth=_truth(chk, d.get("truth")),
+        nmea_out=_nmea_out(chk, d.get("nmea_out")),
         source=source,
     )
 

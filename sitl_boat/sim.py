@@ -58,6 +58,8 @@ class SimOptions:
     epoch_unix_s: float | None = None
     lockstep_timeout_s: float = DEFAULT_TIMEOUT_S
     """Lockstep: wall seconds a joined client may take to answer before the sim goes on."""
+    nmea_out: Endpoint | None = None
+    """Also send the AIS receiver's traffic as NMEA AIVDM to this UDP address."""
 
 
 def sim_param_specs(scenario: Scenario, options: SimOptions, settle_s: float,
@@ -127,6 +129,8 @@ class Stepper:
         self.dt_s = dt_s
         self._last_gps_time: float | None = None
         self._next_ais_s = 0.0
+        self.on_ais: Callable[[list[Any], float], None] | None = None
+        """Also given every batch of AIS reports (the NMEA output)."""
         autopilot.params.subscribe(self._on_param)
 
     def _on_param(self, name: str, value: float) -> None:
@@ -149,7 +153,10 @@ class Stepper:
                           new_gps, throttle=world.actuators.throttle)
         if now >= self._next_ais_s:
             self._next_ais_s = now + AIS_POLL_PERIOD_S
-            ap.ingest_ais(world.ais_reports(), now)
+            reports = world.ais_reports()
+            ap.ingest_ais(reports, now)
+            if reports and self.on_ais is not None:
+                self.on_ais(reports, now)
         target = ap.step(now)
         out = ap.take_outgoing()
         world.step(target, self.dt_s)
@@ -184,6 +191,12 @@ class Simulation:
         """Opened by open() once the sockets are bound, so a failed start leaves it alone."""
         self._tlog_codec = MavCodec()
         self.stepper = Stepper(self.world, self.autopilot, self.dt_s)
+        self.nmea_out: Any = None
+        if options.nmea_out is not None:
+            from sitl_boat.nmea_out import NmeaAisOut  # pyais costs 0.3 s to import
+
+            self.nmea_out = NmeaAisOut(options.nmea_out)
+            self.stepper.on_ais = self.nmea_out.send
         self._stop = False
         self._started = False
         self._encode_warned: set[str] = set()
@@ -216,6 +229,8 @@ class Simulation:
                 raise
         where = " ".join(str(ep) for ep in self.hub.bound)
         outs = " ".join(f"out:{ep}" for ep in self.hub.out_endpoints)
+        if self.nmea_out is not None:
+            outs = f"{outs} nmea-out:{self.nmea_out.endpoint}".strip()
         mode = "lockstep" if self.clock.lockstep else f"speedup {self.clock.speedup:g}"
         return f"sitl-boat: listening on {where or '-'}{' ' + outs if outs else ''} ({mode})"
 
@@ -442,6 +457,8 @@ class Simulation:
             self.hub.flush(0.5)
         finally:
             self.hub.close()
+            if self.nmea_out is not None:
+                self.nmea_out.close()
             if self.tlog is not None:
                 self.tlog.close()
             if self.options.truth_path is not None:

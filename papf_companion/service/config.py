@@ -144,6 +144,16 @@ class LogsConfig:
 
 
 @dataclass(frozen=True)
+class NmeaConfig:
+    """An NMEA 0183 AIS feed besides AIS_VESSEL (`contacts.nmea`, `contacts.own_mmsi`)."""
+
+    url: str | None = None
+    """`udp:HOST:PORT` or `/dev/DEVICE[:BAUD]`; None: no NMEA feed."""
+    own_mmsi: int | None = None
+    """The own ship's MMSI, never a contact (else learned from the feed's AIVDO)."""
+
+
+@dataclass(frozen=True)
 class ServiceConfig:
     connection: ConnectionConfig = field(default_factory=ConnectionConfig)
     clock: ClockConfig = field(default_factory=ClockConfig)
@@ -162,6 +172,7 @@ class ServiceConfig:
     """Overrides for the own-ship filter (OwnShipFilterParams field -> value)."""
     logs: LogsConfig = field(default_factory=LogsConfig)
     source: str = ""
+    nmea: NmeaConfig = field(default_factory=NmeaConfig)
 
 
 def _rate(sec: Section, key: str, default: float, low: float = 0.0, high: float = 50.0) -> float:
@@ -390,13 +401,36 @@ def _chart(sec: Section | None, origin: tuple[float, float] | None, base: Path,
     return ChartConfig(tuple(names), tuple(polygons), margin, ", ".join(sources)), origin
 
 
-def _overrides(sec: Section | None, cls: type, what: str) -> dict[str, float]:
+def _nmea(sec: Section | None) -> NmeaConfig:
+    """`contacts.nmea` and `contacts.own_mmsi` (the rest of `contacts` is MovingParams)."""
+    if sec is None:
+        return NmeaConfig()
+    url = sec.text("nmea", "") if sec.has("nmea") else None
+    if url is not None:
+        from papf_companion.nmea.source import parse_nmea_url
+
+        try:
+            parse_nmea_url(url)
+        except ValueError as exc:
+            sec.fail("nmea", str(exc))
+    own = sec.integer("own_mmsi", 0, min_value=0, max_value=999_999_999) \
+        if sec.has("own_mmsi") else None
+    if own == 0:
+        sec.fail("own_mmsi", "0 is not an MMSI", "give the 9-digit MMSI or leave the key out")
+    return NmeaConfig(url, own)
+
+
+NMEA_KEYS = ("nmea", "own_mmsi")
+
+
+def _overrides(sec: Section | None, cls: type, what: str,
+               skip: tuple[str, ...] = ()) -> dict[str, float]:
     """Numeric overrides of a parameter dataclass, checked by building it once."""
     if sec is None:
         return {}
     fields = {f.name: f for f in dataclasses.fields(cls)}
     out: dict[str, float] = {}
-    for key in list(sec.data):
+    for key in [k for k in sec.data if k not in skip]:
         if key not in fields:
             known = ", ".join(sorted(fields))
             sec.fail(key, "unknown key", f"known keys here: {known}")
@@ -411,7 +445,7 @@ def _overrides(sec: Section | None, cls: type, what: str) -> dict[str, float]:
         cls(**out)
     except (ValueError, TypeError) as exc:
         sec.fail("", f"invalid {what} parameters: {exc}", "see docs/deploy.md for the ranges")
-    sec.done()
+    sec.done(known=skip)
     return out
 
 
@@ -491,13 +525,14 @@ def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceC
         chart=chart,
         planner=planner,
         contacts=_overrides(top.section("contacts", required=False), _moving_params_cls(),
-                            "contacts"),
+                            "contacts", skip=NMEA_KEYS),
         contact_tracking=_overrides(top.section("contact_tracking", required=False),
                                     _contact_params_cls(), "contact tracking"),
         filter=_overrides(top.section("filter", required=False), _filter_params_cls(),
                           "filter"),
         logs=_logs(top.section("logs", required=False), base),
         source=file,
+        nmea=_nmea(top.section("contacts", required=False)),
     )
     top.done(known=("name", "description"))
     _check_consistency(cfg, top)
