@@ -91,8 +91,21 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _version() -> str:
+    """The installed distribution's version (what pip installed), else the package's."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("papf-companion")
+    except PackageNotFoundError:
+        from papf_companion import __version__
+
+        return __version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="papf-companion", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"papf-companion {_version()}")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("plan", help="run the planner on a scenario in the kinematic loop")
     p.add_argument("scenario", help="planner scenario YAML (config/scenarios/)")
@@ -109,11 +122,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_cmd_reproduce)
     from papf_companion import demo
     from papf_companion.analysis import command as analysis_command
+    from papf_companion.preflight import command as preflight_command
     from papf_companion.service import command as service_command
 
     service_command.register(sub)
     demo.register(sub)
     analysis_command.register(sub)
+    preflight_command.register(sub)
     return parser
 
 

@@ -93,7 +93,25 @@ def autopilot_param_specs() -> list[ParamSpec]:
         ParamSpec("WP_RADIUS", ParamType.REAL32, 2.0, minimum=0.1, doc="m"),
         # AR_WPNav's default (AR_WPNAV_SPEED_DEFAULT); ArduPilot's SITL parameter files set 5
         ParamSpec("WP_SPEED", ParamType.REAL32, 2.0, minimum=0, doc="m/s"),
+        # Stored and reported only (nothing here acts on them), so a pre-flight check has the
+        # values a real Rover would give; defaults are ArduRover's.
+        ParamSpec("AIS_TYPE", ParamType.INT8, 0, doc="0 none, 1 NMEA AIVDM receiver"),
+        ParamSpec("FS_ACTION", ParamType.INT8, 2, minimum=0, maximum=6,
+                  doc="0 nothing, 1 RTL, 2 Hold, 3 SmartRTL or RTL, 4 SmartRTL or Hold, "
+                      "5 terminate, 6 Loiter or Hold"),
+        ParamSpec("FS_EKF_ACTION", ParamType.INT8, 1, minimum=0, maximum=2,
+                  doc="0 disabled, 1 Hold, 2 report only"),
+        ParamSpec("FS_GCS_ENABLE", ParamType.INT8, 0, minimum=0, maximum=2,
+                  doc="0 off, 1 on, 2 on but continue an AUTO mission"),
+        ParamSpec("FS_THR_ENABLE", ParamType.INT8, 1, minimum=0, maximum=2,
+                  doc="RC throttle failsafe"),
+        ParamSpec("FS_TIMEOUT", ParamType.REAL32, 1.5, minimum=1, maximum=100, doc="s"),
     ]
+    for port, baud in ((0, 115), (1, 57), (2, 57)):
+        specs.append(ParamSpec(f"SERIAL{port}_PROTOCOL", ParamType.INT8, 2, minimum=-1,
+                               maximum=50, doc="1 MAVLink1, 2 MAVLink2, 40 AIS"))
+        specs.append(ParamSpec(f"SERIAL{port}_BAUD", ParamType.INT32, baud, minimum=1,
+                               maximum=2_000_000, doc="57 = 57600, 921 = 921600"))
     for chan in range(STREAM_CHANNELS):
         for suffix, default in STREAM_PARAM_DEFAULTS:
             specs.append(ParamSpec(f"SR{chan}_{suffix}", ParamType.INT16, default,
