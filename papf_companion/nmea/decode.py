@@ -63,6 +63,15 @@ class StaticData:
     beam_m: float | None = None
 
 
+def _as_ap_ais_deg(deg: float) -> float:
+    """The degrees AIS_VESSEL would carry for this AIS position: AP_AIS turns the report's
+    1/10000 minute units into degE7 (truncating). The same report then gives the same
+    latitude/longitude by either path, so the tracker recognises one that arrives both ways
+    as a repeat instead of fusing it twice."""
+    units = round(deg * 600000.0)
+    return int(units * (1e7 / 600000.0)) * 1e-7
+
+
 def _compass_to_enu(compass_deg: float) -> float:
     return wrap_pi(math.radians(90.0 - compass_deg))
 
@@ -255,8 +264,8 @@ class NmeaAisDecoder:
         static = self.static.get(mmsi, StaticData())
         return AisSample(
             mmsi=mmsi,
-            lat_deg=lat,
-            lon_deg=lon,
+            lat_deg=_as_ap_ais_deg(lat),
+            lon_deg=_as_ap_ais_deg(lon),
             cog_enu_rad=None if course >= COURSE_NOT_AVAILABLE_DEG else _compass_to_enu(course),
             speed_mps=speed,
             heading_enu_rad=None if heading >= 360 else _compass_to_enu(float(heading)),

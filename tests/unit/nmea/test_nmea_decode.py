@@ -218,15 +218,37 @@ def test_same_sample_as_the_mavlink_path_for_the_same_report():
     [nmea] = _feed(dec, _sentences(_position(speed=12.3, course=271.4, heading=270)))
     flags = 1 | 2 | 4 | 64 | 2048 | 4096
     velocity = int(12.3 * KNOT_MPS * 100)
+    def ap_ais_e7(deg: float) -> int:  # AP_AIS: 1/10000 minute -> degE7, truncated
+        return int(round(deg * 600000) * (1e7 / 600000))
+
     msg = mavlink.MAVLink_ais_vessel_message(
-        MMSI, round(50.78 * 1e7), round(-1.2 * 1e7), 27140, 27000, velocity, 0, 0, 60, 60, 30,
+        MMSI, ap_ais_e7(50.78), ap_ais_e7(-1.2), 27140, 27000, velocity, 0, 0, 60, 60, 30,
         8, 9, b"MRFA1", b"RED FUNNEL", 0, flags)
     mav = decode_ais_vessel(msg)
     assert isinstance(mav, AisSample) and isinstance(nmea, AisSample)
-    assert nmea.lat_deg == pytest.approx(mav.lat_deg, abs=1e-6)
-    assert nmea.lon_deg == pytest.approx(mav.lon_deg, abs=1e-6)
+    # exactly equal: a report heard both ways is one repeat to the tracker, not two fixes
+    assert (nmea.lat_deg, nmea.lon_deg) == (mav.lat_deg, mav.lon_deg)
     assert nmea.speed_mps == pytest.approx(mav.speed_mps, abs=0.01)
     assert nmea.cog_enu_rad == pytest.approx(mav.cog_enu_rad, abs=1e-6)
     assert nmea.heading_enu_rad == pytest.approx(mav.heading_enu_rad, abs=1e-6)
     assert (nmea.length_m, nmea.beam_m, nmea.name, nmea.callsign) == \
         (mav.length_m, mav.beam_m, mav.name, mav.callsign)
+
+
+def test_a_report_heard_by_both_paths_is_fused_once():
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+    from papf_companion.estimation.contacts import ContactParams, ContactTracker
+    from papf_companion.estimation.decode import decode_ais_vessel
+    from papf_companion.geodesy import LocalFrame
+
+    dec = NmeaAisDecoder()
+    [nmea] = _feed(dec, _sentences(_position(lat=50.781234, lon=-1.203456)))
+    e7 = [int(round(d * 600000) * (1e7 / 600000)) for d in (50.781234, -1.203456)]
+    mav = decode_ais_vessel(mavlink.MAVLink_ais_vessel_message(
+        MMSI, e7[0], e7[1], 9000, 9200, int(10.0 * KNOT_MPS * 100), 0, 0, 0, 0, 0, 0, 0,
+        b"", b"", 0, 1 | 2 | 4))
+    tracker = ContactTracker(ContactParams(), LocalFrame(50.78, -1.2))
+    assert tracker.update(nmea, 100.0).accepted
+    again = tracker.update(mav, 100.2)
+    assert again.ignored and "repeat" in again.reason
