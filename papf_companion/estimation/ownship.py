@@ -10,6 +10,9 @@ Robustness, in the order a sample meets it:
 - sources ranked (GLOBAL_POSITION_INT over GPS_RAW_INT; ATTITUDE over GLOBAL_POSITION_INT.hdg
   over VFR_HUD): a lower one is used only while every better one has been quiet for
   `source_quiet_s`, so two views of the same fix never fight;
+- a sample whose time is off the vehicle's time stream (one message stamped days ahead or
+  seconds behind, see `mavlink.boottime`) is rejected and counted (`rejected_times`), so it
+  cannot freeze the filter in the future; a reboot the stream confirms restarts the filter;
 - samples not newer than the last one taken are ignored (duplicates, reordering);
 - a Mahalanobis gate rejects position jumps, but `reset_after_rejections` consecutive rejected
   fixes that agree with each other mean the boat really is elsewhere (a relocated origin, a
@@ -34,6 +37,7 @@ from papf_companion.estimation.samples import (
     check_positive_params,
 )
 from papf_companion.geodesy import LocalFrame
+from papf_companion.mavlink.boottime import REBOOTED, REJECTED, BootTimeJudge
 
 POSITION_SOURCES = ("GLOBAL_POSITION_INT", "GPS_RAW_INT")
 """Best first: the autopilot's fused estimate, then the receiver's raw fix."""
@@ -130,6 +134,31 @@ class OwnShipFilter:
         """Position fixes the gate has rejected so far."""
         self.resets = 0
         """Re-initialisations after a run of consistent jumps."""
+        self.times = BootTimeJudge()
+        """Judges every sample's time against the stream so far."""
+        self.rejected_times = 0
+        """Samples rejected because their time was off the vehicle's time stream."""
+
+    def _judge_time(self, t_s: float) -> tuple[float, UpdateResult | None]:
+        """The sample's time on the stream, or the result that rejects it."""
+        verdict = self.times.judge(t_s)
+        if verdict.kind == REJECTED:
+            self.rejected_times += 1
+            return t_s, UpdateResult(False, f"sample time {t_s:.3f} s rejected: "
+                                            f"{verdict.reason}")
+        if verdict.kind == REBOOTED:
+            self._restart()
+        return verdict.vehicle_s, None
+
+    def _restart(self) -> None:
+        """The vehicle rebooted: everything held is on the old boot's clock."""
+        self._pos = None
+        self._heading = None
+        self._last_position_t_s = self._last_heading_t_s = -math.inf
+        self._heard.clear()
+        self._streak.clear()
+        self._quality = None
+        self._no_fix_since_s = None
 
     # -- inputs ---------------------------------------------------------------------------
 
@@ -177,6 +206,9 @@ class OwnShipFilter:
                 return UpdateResult(False, f"{name} is not a finite number")
         if not math.isfinite(t_s):
             return UpdateResult(False, "t_s is not a finite number")
+        t_s, rejected = self._judge_time(t_s)
+        if rejected is not None:
+            return rejected
         if (sample.vel_north_mps is None) != (sample.vel_east_mps is None):
             return UpdateResult(False, "give both vel_north_mps and vel_east_mps, or neither")
         try:
@@ -261,6 +293,9 @@ class OwnShipFilter:
                 return UpdateResult(False, f"{name} is not a finite number")
         if not math.isfinite(t_s):
             return UpdateResult(False, "t_s is not a finite number")
+        t_s, rejected = self._judge_time(t_s)
+        if rejected is not None:
+            return rejected
         better = self._preferred_live(sample.source, HEADING_SOURCES, "heading", t_s)
         if better is not None:
             return UpdateResult(False, f"{better} is live; {sample.source} is the fallback",

@@ -7,10 +7,15 @@ alive, what mode, armed or not", and keeps commands and parameter reads alive ac
 link. It can also pace the companion's 1 Hz heartbeat (``heartbeat_interval_s``) for callers
 that do not send their own.
 
-The autopilot is the first component whose HEARTBEAT names a real autopilot type (not
-MAV_AUTOPILOT_INVALID) and is not a ground station or onboard controller: behind MAVProxy or
-mavlink-router the link also carries ground-station heartbeats and our own echo. After that
-only the target's messages count.
+The autopilot is picked as ArduPilot presents itself: component 1 (MAV_COMP_ID_AUTOPILOT1),
+autopilot MAV_AUTOPILOT_ARDUPILOTMEGA and a vehicle type (not a ground station, onboard
+computer, gimbal, camera, ...); `autopilot_component` and `autopilot_ids` override that for
+other firmware. Behind MAVProxy or mavlink-router the link also carries ground-station
+heartbeats and our own echo. After that only the target's messages count, and every one of
+its heartbeats is checked again: one from the target's ids that does not name the same kind
+of autopilot (a spoofed or mis-routed frame) is counted as ``bad_identity`` and changes
+nothing. A reboot is what the vehicle's time stream confirms (`boottime.BootTimeJudge`, with
+ArduPilot's firmware banner as evidence), never one message stamped in the past.
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from papf_companion.mavlink import messages
+from papf_companion.mavlink.boottime import LATE, REBOOTED, BootTimeJudge
 from papf_companion.mavlink.codec import COMPANION_COMPONENT_ID, COMPANION_SYSTEM_ID
 from papf_companion.mavlink.events import (
     ArmedChanged,
@@ -37,13 +43,24 @@ from papf_companion.mavlink.events import (
     VehicleRebooted,
 )
 
-NOT_AUTOPILOT_TYPES = frozenset({mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ONBOARD_CONTROLLER})
+NOT_AUTOPILOT_TYPES = frozenset({
+    mavlink.MAV_TYPE_GENERIC, mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ANTENNA_TRACKER,
+    mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_TYPE_GIMBAL, mavlink.MAV_TYPE_ADSB,
+    mavlink.MAV_TYPE_CAMERA, mavlink.MAV_TYPE_CHARGING_STATION, mavlink.MAV_TYPE_FLARM,
+    mavlink.MAV_TYPE_SERVO, mavlink.MAV_TYPE_ODID, mavlink.MAV_TYPE_BATTERY,
+    mavlink.MAV_TYPE_PARACHUTE, mavlink.MAV_TYPE_LOG, mavlink.MAV_TYPE_OSD, mavlink.MAV_TYPE_IMU,
+    mavlink.MAV_TYPE_GPS, mavlink.MAV_TYPE_WINCH})
+"""Heartbeat types that are components or ground equipment, not a vehicle to steer."""
+ARDUPILOT_COMPONENT = mavlink.MAV_COMP_ID_AUTOPILOT1
+ARDUPILOT_IDS = frozenset({mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA})
+BANNER_PREFIXES = ("ArduRover V", "ArduPilot V", "ArduCopter V", "ArduPlane V", "ArduSub V",
+                   "APM:Rover V")
+"""STATUSTEXTs ArduPilot sends as its firmware banner (at boot, and on a parameter fetch)."""
 STATUSTEXT_CHUNK_LEN = 50
 """STATUSTEXT.text is 50 characters; ArduPilot splits longer texts into chunks sharing an id
 and ends with a shorter (NUL-terminated) chunk."""
 STATUSTEXT_CHUNK_TIMEOUT_S = 2.0
 STATUSTEXT_HISTORY = 100
-UINT32_HALF_MS = 1 << 31
 EKF_POSITION_NEEDED = (mavlink.EKF_ATTITUDE | mavlink.EKF_VELOCITY_HORIZ
                        | mavlink.EKF_POS_HORIZ_ABS)
 """EKF_STATUS_REPORT flags a Rover needs before GUIDED and arming can work: attitude,
@@ -127,7 +144,9 @@ class VehicleLink:
                  link_timeout_s: float = 3.0, command_timeout_s: float = 1.0,
                  command_retries: int = 3, param_timeout_s: float = 1.0,
                  param_retries: int = 5, heartbeat_interval_s: float | None = None,
-                 reboot_threshold_s: float = 5.0) -> None:
+                 reboot_threshold_s: float = 5.0,
+                 autopilot_component: int | None = ARDUPILOT_COMPONENT,
+                 autopilot_ids: frozenset[int] | None = ARDUPILOT_IDS) -> None:
         self.system_id = system_id
         self.component_id = component_id
         self.wanted_system = target_system
@@ -142,6 +161,13 @@ class VehicleLink:
         """When set, ``tick`` emits the companion HEARTBEAT at this interval."""
         self.reboot_threshold_ms = round(_positive("reboot_threshold_s",
                                                    reboot_threshold_s) * 1000)
+        self.autopilot_component = autopilot_component
+        """Only this component id is taken for the autopilot (None: any)."""
+        self.autopilot_ids = autopilot_ids
+        """HEARTBEAT.autopilot values taken for the autopilot (None: any but INVALID)."""
+        self.boot_times = BootTimeJudge(late_s=reboot_threshold_s / 2.5,
+                                        max_step_s=max(10.0, 2 * reboot_threshold_s))
+        """Judges the target's time_boot_ms; its confirmed step back is the reboot."""
 
         self.target_system: int | None = None
         self.target_component: int | None = None
@@ -160,7 +186,9 @@ class VehicleLink:
         """SYS_STATUS's pre-arm check bit (None until a SYS_STATUS that carries it)."""
         self.statustexts: deque[StatusText] = deque(maxlen=STATUSTEXT_HISTORY)
         self.counters: Counter[str] = Counter()
-        """``other_source`` (not the autopilot), ``ack_not_for_us``, ``ack_unexpected``."""
+        """``other_source`` (not the autopilot), ``bad_identity`` (a heartbeat from the
+        target's ids that is not the autopilot's), ``bad_boot_time`` (time_boot_ms off the
+        stream), ``ack_not_for_us``, ``ack_unexpected``."""
         self._commands: dict[int, _PendingCommand] = {}
         self._params: dict[str, _PendingParam] = {}
         self._chunks: dict[int, _TextChunks] = {}
@@ -227,10 +255,18 @@ class VehicleLink:
                                   & mavlink.MAV_SYS_STATUS_PREARM_CHECK)
         return events
 
-    def _is_autopilot(self, msg: Any, source: tuple[int, int]) -> bool:
+    def is_autopilot_heartbeat(self, msg: Any) -> bool:
+        """Does this HEARTBEAT say "an autopilot of the kind we steer" (ids aside)?"""
         if msg.autopilot == mavlink.MAV_AUTOPILOT_INVALID or msg.type in NOT_AUTOPILOT_TYPES:
             return False
+        return self.autopilot_ids is None or msg.autopilot in self.autopilot_ids
+
+    def _is_autopilot(self, msg: Any, source: tuple[int, int]) -> bool:
+        if not self.is_autopilot_heartbeat(msg):
+            return False
         if source == (self.system_id, self.component_id):
+            return False
+        if self.autopilot_component is not None and source[1] != self.autopilot_component:
             return False
         return self.wanted_system is None or source[0] == self.wanted_system
 
@@ -242,6 +278,10 @@ class VehicleLink:
             self.target_system, self.target_component = source
         elif source != self.target:
             self.counters["other_source"] += 1
+            return []
+        elif not self.is_autopilot_heartbeat(msg) or (
+                self.vehicle_type is not None and msg.type != self.vehicle_type):
+            self.counters["bad_identity"] += 1
             return []
         events: list[Event] = []
         self.last_heartbeat_s = now_s
@@ -265,12 +305,13 @@ class VehicleLink:
         boot_ms = getattr(msg, "time_boot_ms", None)
         if not isinstance(boot_ms, int):
             return []
-        last, self.time_boot_ms = self.time_boot_ms, boot_ms
-        if last is None:
+        verdict = self.boot_times.judge_ms(boot_ms)
+        if not verdict.usable:
+            self.counters["bad_boot_time"] += 1
             return []
-        back_ms = last - boot_ms
-        # a jump back of about 2**32 ms is the uint32 wrapping after 49.7 days, not a reboot
-        if self.reboot_threshold_ms < back_ms < UINT32_HALF_MS:
+        if verdict.kind != LATE:
+            self.time_boot_ms = boot_ms  # the newest on the stream
+        if verdict.kind == REBOOTED:
             self.ekf_flags = self.prearm_ok = None  # the new boot reports afresh
             return [VehicleRebooted()]
         return []
@@ -298,6 +339,8 @@ class VehicleLink:
 
     def _on_statustext(self, msg: Any, now_s: float) -> list[Event]:
         text = _text(msg.text)
+        if text.startswith(BANNER_PREFIXES):
+            self.boot_times.boot_banner()
         chunk_id = int(getattr(msg, "id", 0) or 0)
         if chunk_id == 0:
             return [self._text_event(msg.severity, text)]

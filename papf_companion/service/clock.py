@@ -13,12 +13,17 @@ time, so every decision is a function of what the vehicle said, never of how fas
 is. Only when nothing has arrived for `silence_grace_s` of wall time (a dead link: the
 simulator then goes on at real time without us) does it run on, at one vehicle second per wall
 second from the newest vehicle time, so the link timeout and the stale-data checks still fire.
+
+Every timestamp passes a `BootTimeJudge` first: one message stamped far off the stream is
+rejected and counted (`judge.rejected`), never adopted, so it can neither freeze the clock
+ahead nor fake a reboot; a reboot is a step back the vehicle confirms with a consistent
+stream of new times (or a boot banner, `boot_banner()`).
 """
 
 from __future__ import annotations
 
-REBOOT_JUMP_S = 5.0
-"""time_boot_ms going back by more than this means the vehicle rebooted."""
+from papf_companion.mavlink.boottime import LATE, REJECTED, BootTimeJudge, Verdict
+
 STEP_BACK_S = 0.5
 """Running this far ahead of the vehicle's newest timestamp, the clock steps back to it."""
 
@@ -27,7 +32,7 @@ class VehicleClock:
     """Seconds since the vehicle booted, monotonic, extrapolated between messages."""
 
     def __init__(self, time_scale: float = 1.0, *, lockstep: bool = False,
-                 silence_grace_s: float = 5.0) -> None:
+                 silence_grace_s: float = 5.0, judge: BootTimeJudge | None = None) -> None:
         if not time_scale > 0:
             raise ValueError(f"time_scale must be > 0, got {time_scale!r}")
         if not silence_grace_s > 0:
@@ -42,7 +47,18 @@ class VehicleClock:
         self._last_now_s = 0.0
         self._first_wall_s: float | None = None
         self._newest_s: float | None = None
-        self.reboots = 0
+        self.judge = judge if judge is not None else BootTimeJudge()
+        self.last_verdict: Verdict | None = None
+        """The judge's word on the newest timestamp (REJECTED: do not use that sample)."""
+
+    @property
+    def reboots(self) -> int:
+        """Reboots the vehicle's own time stream confirmed."""
+        return self.judge.reboots
+
+    def boot_banner(self) -> None:
+        """The vehicle announced a fresh boot (its firmware banner): see BootTimeJudge."""
+        self.judge.boot_banner()
 
     @property
     def last_observed_s(self) -> float | None:
@@ -59,15 +75,16 @@ class VehicleClock:
         clock ran on. Small differences, a message's own latency, are absorbed: `now_s`
         holds still for them instead of running backwards.
         """
-        vehicle_s = time_boot_ms / 1000.0
         before = self.now_s(wall_s)
         first = self._anchor_vehicle_s is None
+        verdict = self.last_verdict = self.judge.judge_ms(
+            time_boot_ms, expected_s=None if first else before)
+        if verdict.kind in (REJECTED, LATE):
+            if verdict.kind == LATE:
+                self.last_lag_s = max(0.0, before - verdict.vehicle_s)
+            return 0.0  # off the stream, or an older message arriving late: nothing new
+        vehicle_s = verdict.vehicle_s
         self.last_lag_s = 0.0 if first else max(0.0, before - vehicle_s)
-        newest = self._newest_s
-        if newest is not None and vehicle_s < newest - REBOOT_JUMP_S:
-            self.reboots += 1
-        elif newest is not None and vehicle_s < newest:
-            return 0.0  # an older message arriving late says nothing new
         self._newest_s = vehicle_s
         self._anchor_vehicle_s, self._anchor_wall_s = vehicle_s, wall_s
         if first or vehicle_s < before - STEP_BACK_S:

@@ -352,3 +352,28 @@ def test_params_validate() -> None:
         OwnShipFilterParams(gate_chi2=math.nan)
     with pytest.raises(ValueError, match="reset_after_rejections"):
         OwnShipFilterParams(reset_after_rejections=0)
+
+
+def test_one_future_stamped_fix_does_not_freeze_the_estimate() -> None:
+    """A fix stamped 2**31 ms ahead is rejected; the later, real fixes still steer."""
+    f = OwnShipFilter(FRAME)
+    run(f, 0.0, 10.0)
+    far = 10.0 + 2**31 / 1000.0
+    wrong = f.update_position(position(*truth(10.0, (500.0, 0.0))), far)
+    assert not wrong.accepted and "rejected" in wrong.reason
+    assert f.rejected_times == 1
+    run(f, 10.0, 15.0)  # asserts every later fix is accepted
+    est = f.estimate(15.0)
+    assert est is not None and est.valid, est.reason
+    assert est.pos_std_m < 5.0
+    assert (est.x_m, est.y_m) == pytest.approx(truth(15.0), abs=1.0)
+
+
+def test_a_confirmed_reboot_restarts_the_filter() -> None:
+    f = OwnShipFilter(FRAME)
+    run(f, 500.0, 510.0)
+    results = [f.update_position(position(*truth(t)), t) for t in (1.0, 1.2, 1.4, 1.6)]
+    assert [r.accepted for r in results] == [False, False, True, True]
+    assert f.times.reboots == 1
+    est = f.estimate(1.6)
+    assert est is not None and est.position_age_s == pytest.approx(0.0)

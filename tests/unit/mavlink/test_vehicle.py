@@ -276,14 +276,67 @@ def _attitude(boot_ms: int) -> Any:
     return _from(1, 1, mavlink.MAVLink_attitude_message(boot_ms, 0, 0, 0, 0, 0, 0))
 
 
-def test_reboot_when_boot_time_goes_back_more_than_a_few_seconds() -> None:
+def test_reboot_when_boot_time_goes_back_in_a_consistent_stream() -> None:
     link = _up(VehicleLink())
     assert link.on_message(_attitude(100_000), 0.0) == []
     assert link.on_message(_attitude(99_950), 0.1) == []  # messages slightly out of order
-    assert link.on_message(_attitude(1_200), 0.2) == [VehicleRebooted()]
-    assert link.time_boot_ms == 1_200
-    link.on_message(_attitude(2**32 - 500), 0.3)
-    assert link.on_message(_attitude(300), 0.4) == []  # uint32 wrap after 49.7 days
+    assert link.on_message(_attitude(1_200), 0.2) == []  # one message: not yet
+    assert link.on_message(_attitude(1_300), 0.3) == []
+    assert link.on_message(_attitude(1_400), 0.4) == [VehicleRebooted()]
+    assert link.time_boot_ms == 1_400
+    link.on_message(_attitude(2**32 - 500), 0.5)
+    link.on_message(_attitude(2**32 - 400), 0.6)
+    assert link.on_message(_attitude(2**32 - 300), 0.7) == []  # a stream far ahead: followed
+    assert link.on_message(_attitude(300), 0.8) == []  # uint32 wrap after 49.7 days
+
+
+def test_one_message_stamped_in_the_past_is_not_a_reboot() -> None:
+    link = _up(VehicleLink())
+    link.on_message(_attitude(100_000), 0.0)
+    assert link.on_message(_attitude(95_000), 0.1) == []  # 5 s in the past, alone
+    assert link.on_message(_attitude(100_100), 0.2) == []
+    assert link.counters["bad_boot_time"] == 1 and link.time_boot_ms == 100_100
+
+
+def test_the_firmware_banner_confirms_a_reboot_at_once() -> None:
+    link = _up(VehicleLink())
+    link.on_message(_attitude(600_000), 0.0)
+    banner = _from(1, 1, mavlink.MAVLink_statustext_message(6, b"ArduRover V4.5.7 (2a3dc4b7)"))
+    link.on_message(banner, 0.1)
+    assert link.on_message(_attitude(1_500), 0.2) == [VehicleRebooted()]
+
+
+def test_a_spoofed_heartbeat_from_the_autopilots_ids_changes_nothing() -> None:
+    """(1,1) of type GCS with autopilot INVALID is not the vehicle in MANUAL, disarmed."""
+    link = _up(VehicleLink())
+    link.on_message(_autopilot_hb(mode=15, base_mode=ARMED), 1.0)
+    assert (link.mode_name, link.armed) == ("GUIDED", True)
+    spoof = _from(1, 1, mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
+    assert link.on_message(spoof, 1.1) == []
+    assert (link.mode_name, link.armed) == ("GUIDED", True)
+    assert link.counters["bad_identity"] == 1
+    assert link.last_heartbeat_s == 1.0  # nor does it keep the link alive
+
+
+def test_a_component_other_than_1_is_not_locked_on_by_default() -> None:
+    """A (1,2) "autopilot" heard first is not the autopilot; (1,1) is then found."""
+    link = VehicleLink()
+    other = _from(1, 2, mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0, 3))
+    assert link.on_message(other, 0.0) == [] and link.target is None
+    assert link.on_message(_autopilot_hb(), 0.1)[0] == LinkUp(1, 1)
+
+
+def test_non_ardupilot_autopilots_need_the_override() -> None:
+    px4 = _from(1, 1, mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_PX4, 0, 0, 0, 3))
+    assert VehicleLink().on_message(px4, 0.0) == []
+    link = VehicleLink(autopilot_ids=None)
+    assert link.on_message(px4, 0.0)[0] == LinkUp(1, 1)
+    onboard = _from(1, 5, mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0, 3))
+    assert VehicleLink(autopilot_component=5).on_message(onboard, 0.0)[0] == LinkUp(1, 5)
 
 
 def test_bad_times_and_settings_are_refused() -> None:

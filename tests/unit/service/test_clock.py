@@ -44,14 +44,42 @@ def test_a_paused_vehicle_makes_the_clock_step_back_not_freeze() -> None:
     assert clock.now_s(0.36) == pytest.approx(100.4)  # and it runs on from there
 
 
-def test_detects_a_reboot() -> None:
+def test_detects_a_reboot_from_a_consistent_stream() -> None:
     clock = VehicleClock(1.0)
     clock.observe(600_000, 0.0)
     assert clock.observe(601_000, 1.0) == 0.0
-    step = clock.observe(2_000, 2.0)
+    assert clock.observe(2_000, 2.0) == 0.0  # one message behind: not yet a reboot
+    assert clock.observe(2_100, 2.1) == 0.0
+    step = clock.observe(2_200, 2.2)  # the third consistent one: the vehicle rebooted
     assert clock.reboots == 1
-    assert step == pytest.approx(2.0 - 602.0)
-    assert clock.now_s(2.0) == pytest.approx(2.0)
+    assert step == pytest.approx(2.2 - 602.2)
+    assert clock.now_s(2.2) == pytest.approx(2.2)
+
+
+def test_a_boot_banner_confirms_a_reboot_at_once() -> None:
+    clock = VehicleClock(1.0)
+    clock.observe(600_000, 0.0)
+    clock.boot_banner()
+    step = clock.observe(2_000, 1.0)
+    assert clock.reboots == 1 and step == pytest.approx(2.0 - 601.0)
+
+
+def test_one_stamp_in_the_past_is_not_a_reboot_and_does_not_step() -> None:
+    clock = VehicleClock(1.0)
+    clock.observe(100_000, 0.0)
+    assert clock.observe(95_000, 0.1) == 0.0  # 5 s in the past
+    assert clock.reboots == 0 and clock.judge.rejected_behind == 1
+    assert clock.now_s(0.2) == pytest.approx(100.2)
+
+
+def test_one_stamp_far_ahead_is_not_adopted() -> None:
+    clock = VehicleClock(1.0)
+    clock.observe(100_000, 0.0)
+    assert clock.observe(100_000 + (1 << 31), 0.1) == 0.0
+    assert clock.last_verdict is not None and not clock.last_verdict.usable
+    assert clock.now_s(0.2) == pytest.approx(100.2)
+    assert clock.observe(100_300, 0.3) == 0.0
+    assert clock.last_observed_s == pytest.approx(100.3)
 
 
 def test_rejects_a_non_positive_scale() -> None:
