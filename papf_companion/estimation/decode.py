@@ -43,6 +43,10 @@ AIS_TURN_RATE_DEG_PER_UNIT = 0.01
 """ArduPilot's AP_AIS fills AIS_VESSEL.turn_rate in cdeg/s (its decode says so), although the
 MAVLink definition says 0.1 deg/s; we follow the producer we actually talk to."""
 MAX_MMSI = 999_999_999
+AIS_MAX_BOW_STERN_M = 511
+"""AIS carries the distance from the reference point to bow and to stern in 9 bits."""
+AIS_MAX_PORT_STARBOARD_M = 63
+"""... and to port and to starboard in 6 bits: anything larger is not from AIS."""
 
 # AIS_FLAGS (pymavlink's ardupilotmega dialect, enum AIS_FLAGS)
 AIS_FLAGS_POSITION_ACCURACY = 1
@@ -231,10 +235,11 @@ def decode_vfr_hud(msg: Any) -> HeadingSample | Rejected:
 def _ais_dimensions(msg: Any, flags: int) -> tuple[float | None, float | None]:
     if not flags & AIS_FLAGS_VALID_DIMENSIONS:
         return None, None
-    bow = _number(msg, "dimension_bow", 0, UINT16_UNKNOWN, "bow dimension (m)")
-    stern = _number(msg, "dimension_stern", 0, UINT16_UNKNOWN, "stern dimension (m)")
-    port = _number(msg, "dimension_port", 0, 255, "port dimension (m)")
-    starboard = _number(msg, "dimension_starboard", 0, 255, "starboard dimension (m)")
+    bow = _number(msg, "dimension_bow", 0, AIS_MAX_BOW_STERN_M, "bow dimension (m)")
+    stern = _number(msg, "dimension_stern", 0, AIS_MAX_BOW_STERN_M, "stern dimension (m)")
+    port = _number(msg, "dimension_port", 0, AIS_MAX_PORT_STARBOARD_M, "port dimension (m)")
+    starboard = _number(msg, "dimension_starboard", 0, AIS_MAX_PORT_STARBOARD_M,
+                        "starboard dimension (m)")
     length, beam = bow + stern, port + starboard
     # The LARGE_* flags mean "at least this": the values are still the best lower bound.
     return (length if length > 0 else None), (beam if beam > 0 else None)
@@ -297,6 +302,18 @@ def decode_ais_vessel(msg: Any, max_speed_mps: float = MAX_AIS_SPEED_MPS) -> Ais
         vessel_type=int(_number(msg, "type", 0, 255, "vessel type")),
         position_accurate=bool(flags & AIS_FLAGS_POSITION_ACCURACY),
     )
+
+
+@_guard("HOME_POSITION")
+def decode_home_position(msg: Any) -> tuple[float, float] | Rejected:
+    """HOME_POSITION's latitude and longitude (degE7) in degrees, range-checked: the origin
+    of the local frame must never come from a field outside the globe."""
+    lat_e7 = _number(msg, "latitude", -900_000_000, 900_000_000, "home latitude (degE7)")
+    lon_e7 = _number(msg, "longitude", -1_800_000_000, 1_800_000_000,
+                     "home longitude (degE7)")
+    if lat_e7 == 0 and lon_e7 == 0:
+        raise _RejectedError("latitude", 0, "home is 0, 0: the autopilot has no home yet")
+    return lat_e7 * DEG_E7, lon_e7 * DEG_E7
 
 
 # Shorter names for the two position decoders.

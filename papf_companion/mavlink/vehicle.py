@@ -56,6 +56,30 @@ ARDUPILOT_IDS = frozenset({mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA})
 BANNER_PREFIXES = ("ArduRover V", "ArduPilot V", "ArduCopter V", "ArduPlane V", "ArduSub V",
                    "APM:Rover V")
 """STATUSTEXTs ArduPilot sends as its firmware banner (at boot, and on a parameter fetch)."""
+PARAM_RANGES: dict[str, tuple[float, float, str, bool]] = {
+    "WP_SPEED": (0.0, 50.0, "m/s", False),
+    "GUID_TIMEOUT": (0.0, 3600.0, "s", True),
+    "CRUISE_SPEED": (0.0, 50.0, "m/s", False),
+    "CRUISE_THROTTLE": (0.0, 100.0, "%", True),
+}
+"""Plausible ranges (low, high, unit, whether low itself is allowed) of the parameters the
+service reads. A value outside is kept as NaN (callers already treat a non-finite value as
+unusable), counted as ``bad_param`` and explained in ``param_problems``: WP_SPEED = 1e30
+must not scale thrust to 2e-30 silently."""
+
+
+def check_param(name: str, value: float) -> str | None:
+    """Why this parameter value is implausible, or None when it is fine (or unknown)."""
+    limits = PARAM_RANGES.get(name)
+    if not math.isfinite(value):
+        return f"{name} is {value!r}, not a finite number"
+    if limits is None:
+        return None
+    low, high, unit, low_ok = limits
+    if low < value <= high or (low_ok and value == low):
+        return None
+    bracket = "[" if low_ok else "("
+    return f"{name} = {value:g} {unit} is outside the plausible {bracket}{low:g}, {high:g}]"
 STATUSTEXT_CHUNK_LEN = 50
 """STATUSTEXT.text is 50 characters; ArduPilot splits longer texts into chunks sharing an id
 and ends with a shorter (NUL-terminated) chunk."""
@@ -180,6 +204,8 @@ class VehicleLink:
         self.vehicle_type: int | None = None
         self.time_boot_ms: int | None = None
         self.params: dict[str, float] = {}
+        self.param_problems: dict[str, str] = {}
+        """Why a parameter's value was refused (see PARAM_RANGES), by name."""
         self.ekf_flags: int | None = None
         """The newest EKF_STATUS_REPORT.flags (None until one arrives)."""
         self.prearm_ok: bool | None = None
@@ -242,6 +268,13 @@ class VehicleLink:
         elif kind == "PARAM_VALUE":
             name = _text(msg.param_id)
             value = float(msg.param_value)
+            problem = check_param(name, value)
+            if problem is not None:
+                self.counters["bad_param"] += 1
+                self.param_problems[name] = problem
+                value = math.nan
+            else:
+                self.param_problems.pop(name, None)
             self.params[name] = value
             self._params.pop(name, None)
             events.append(ParamReceived(name, value))

@@ -299,3 +299,37 @@ def test_real_ardurover_ais_from_the_tlog() -> None:
         2068)))
     assert isinstance(s, AisSample)
     assert s.length_m is None and s.callsign == "D" and s.name == ""
+
+
+@pytest.mark.parametrize(
+    ("over", "field"),
+    [
+        ({"dimension_bow": 65535}, "dimension_bow"),
+        ({"dimension_stern": 512}, "dimension_stern"),
+        ({"dimension_port": 64}, "dimension_port"),
+        ({"dimension_starboard": 255}, "dimension_starboard"),
+    ],
+)
+def test_ais_dimensions_beyond_what_ais_can_carry_are_rejected(over: dict[str, Any],
+                                                               field: str) -> None:
+    """65535 m made a 131 km contact: AIS carries <= 511 m fore/aft, <= 63 m abeam."""
+    r = rejected(decode_ais_vessel(ais(**over)), field)
+    assert "outside" in r.reason
+
+
+def test_the_largest_ais_dimensions_are_still_accepted() -> None:
+    s = decode_ais_vessel(ais(dimension_bow=511, dimension_stern=511, dimension_port=63,
+                              dimension_starboard=63))
+    assert isinstance(s, AisSample) and (s.length_m, s.beam_m) == (1022.0, 126.0)
+
+
+def test_home_position_is_range_checked() -> None:
+    from papf_companion.estimation.decode import decode_home_position
+
+    def home(lat_e7: int, lon_e7: int) -> Any:
+        return wire(mav.MAVLink_home_position_message(lat_e7, lon_e7, 0, 0, 0, 0,
+                                                      [1, 0, 0, 0], 0, 0, 0))
+
+    assert decode_home_position(home(507800000, -12000000)) == pytest.approx((50.78, -1.2))
+    rejected(decode_home_position(home(950000000, 0)), "latitude")
+    rejected(decode_home_position(home(0, 0)), "latitude")

@@ -407,3 +407,16 @@ def test_silent_vehicle_is_link_lost_in_vehicle_time(driver: Any) -> None:
     events = s.run(3.5)
     assert [e for e in events if isinstance(e, LinkLost)] == [LinkLost(pytest.approx(3.02,
                                                                                       abs=0.05))]
+
+
+@pytest.mark.parametrize("value", [1e30, 0.0, -2.0, 51.0])
+def test_an_implausible_wp_speed_is_refused_counted_and_explained(value: float) -> None:
+    link = _up(VehicleLink())
+    events = link.on_message(_param("WP_SPEED", value), 0.1)
+    assert len(events) == 1 and math.isnan(events[0].value)
+    assert math.isnan(link.params["WP_SPEED"])
+    assert link.counters["bad_param"] == 1
+    assert "WP_SPEED" in link.param_problems["WP_SPEED"] and "plausible" in \
+        link.param_problems["WP_SPEED"]
+    link.on_message(_param("WP_SPEED", 2.5), 0.2)
+    assert link.params["WP_SPEED"] == 2.5 and "WP_SPEED" not in link.param_problems
