@@ -63,7 +63,16 @@ def load_yaml(path: str | Path) -> tuple[Any, dict[str, int]]:
     except (OSError, UnicodeDecodeError) as exc:
         reason = getattr(exc, "strerror", None) or str(exc)
         raise ConfigError(file, "", f"cannot read the file: {reason}", "check the path") from exc
-    loader = _Loader(text)
+    nul = text.find("\x00")
+    if nul >= 0:  # PyYAML's reader would raise an error of its own, with no file or key
+        raise ConfigError(file, "", "the file contains a NUL byte (a truncated or corrupted "
+                          "copy?)", "restore the file from a good copy",
+                          text.count("\n", 0, nul) + 1)
+    try:
+        loader = _Loader(text)
+    except yaml.YAMLError as exc:  # other control characters: the reader checks up front
+        raise ConfigError(file, "", f"unreadable YAML: {exc}".replace("\n", " "),
+                          "remove the control characters") from None
     try:
         node = loader.get_single_node()
         if node is None:

@@ -71,11 +71,33 @@ def run_command(args: argparse.Namespace) -> int:
             return 2
         cfg = dataclasses.replace(cfg, clock=dataclasses.replace(cfg.clock,
                                                                  time_scale=args.time_scale))
+    log_dir = args.log_dir if args.log_dir is not None else cfg.logs.dir
+    if log_dir is not None and (cfg.logs.tlog or cfg.logs.events):
+        problem = log_dir_problem(log_dir)
+        if problem is not None:
+            where = "--log-dir" if args.log_dir is not None else f"{cfg.source}: logs.dir"
+            print(f"papf-companion: {where} {log_dir}: {problem}; give a directory this user "
+                  f"can write to", file=sys.stderr)
+            return 2
     progress = None if args.quiet else _progress_printer()
     service = CompanionService(cfg, log_dir=args.log_dir, progress=progress,
                                exit_when_done=args.exit_when_done)
     print(f"papf-companion: connecting to {cfg.connection.url}", file=sys.stderr, flush=True)
     return asyncio.run(_run(service, args.exit_when_done))
+
+
+def log_dir_problem(path: Path) -> str | None:
+    """Why the logs cannot be written under `path` (None if they can): create it, write and
+    remove a probe file, so the answer is the operating system's, not a guess from modes."""
+    import tempfile
+
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".probe-"):
+            pass
+    except OSError as exc:
+        return f"cannot write there ({exc.strerror or exc})"
+    return None
 
 
 async def _run(service: Any, exit_when_done: bool) -> int:

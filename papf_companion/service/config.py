@@ -141,6 +141,16 @@ class LogsConfig:
     events: bool = True
     estimate_every_s: float = 1.0
     """An `estimate` event at most this often (planner outputs are logged every cycle)."""
+    plan_every_s: float = 0.0
+    """A `plan` event at most this often (0: every cycle; they are 93 % of the log)."""
+    max_mb: float = 256.0
+    """Size at which a log file rotates (to NAME.1, NAME.2, ...)."""
+    keep: int = 5
+    """Earlier files kept per log: the budget is (keep + 1) x max_mb per log."""
+
+    @property
+    def max_bytes(self) -> int:
+        return int(self.max_mb * 1024 * 1024)
 
 
 @dataclass(frozen=True)
@@ -313,8 +323,9 @@ def _waypoint(path: str, item: Any, file: str, lines: Mapping[str, int],
 
 
 def _goals(sec: Section | None, file: str, lines: Mapping[str, int]) -> GoalsConfig:
-    if sec is None:
-        return GoalsConfig()
+    if sec is None:  # a half-truncated file passed as "0 waypoints": say what is missing
+        raise ConfigError(file, "goals", "no goal source: the file has no `goals` section",
+                          "add `goals: {waypoints: [...]}` or `goals: {source: mission}`")
     source = sec.text("source", "config", GOAL_SOURCES)
     radius = sec.number("acceptance_radius_m", 5.0, min_value=0.0, min_exclusive=True,
                         max_value=1e4)
@@ -427,6 +438,10 @@ def _logs(sec: Section | None, base: Path) -> LogsConfig:
         events=sec.boolean("events", d.events),
         estimate_every_s=sec.number("estimate_every_s", d.estimate_every_s, min_value=0.0,
                                     max_value=3600.0),
+        plan_every_s=sec.number("plan_every_s", d.plan_every_s, min_value=0.0,
+                                max_value=3600.0),
+        max_mb=sec.number("max_mb", d.max_mb, min_value=1.0, max_value=1e6),
+        keep=sec.integer("keep", d.keep, min_value=0, max_value=1000),
     )
     sec.done()
     return out

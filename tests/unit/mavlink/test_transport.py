@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import os
 import socket
 from collections.abc import Awaitable
@@ -264,3 +265,69 @@ def test_serial_device_that_appears_later_is_opened(pty: Any, tmp_path: Path) ->
         assert await recv_exactly(transport, 2) == b"\xfe\x09"
         await transport.close()
     run(scenario())
+
+
+# -- back-off after a peer that accepts and closes at once -------------------------------------
+def test_a_peer_that_accepts_and_closes_is_backed_off_not_hammered() -> None:
+    """Before: 550 reconnects a second. Now the waits double up to the cap."""
+    from papf_companion.mavlink.transport import ReconnectBackoff
+
+    async def scenario() -> tuple[int, list[tuple[int, float]]]:
+        accepted = 0
+
+        async def hang_up(reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+            nonlocal accepted
+            accepted += 1
+            writer.close()
+
+        server = await asyncio.start_server(hang_up, "127.0.0.1", 0)
+        endpoint = parse_url(f"tcp:127.0.0.1:{server.sockets[0].getsockname()[1]}")
+        stop = asyncio.Event()
+        policy = ReconnectBackoff(initial_s=0.1, max_s=0.4, stable_s=5.0)
+        shorts: list[tuple[int, float]] = []
+
+        async def service_loop() -> None:  # what the service's I/O loop does
+            while not stop.is_set():
+                t = await connect_with_retry(endpoint, stop, backoff=policy,
+                                             on_short_session=lambda n, w: shorts.append((n, w)))
+                if t is None:
+                    return
+                with contextlib.suppress(LinkClosed):
+                    while True:
+                        await t.recv()
+                await t.close()
+
+        task = asyncio.create_task(service_loop())
+        await asyncio.sleep(1.5)
+        stop.set()
+        await asyncio.wait_for(task, 2.0)
+        server.close()
+        await server.wait_closed()
+        return accepted, shorts
+
+    accepted, shorts = run(scenario())
+    # waits 0.1, 0.2, 0.4, 0.4, ... : at most 1 + 1.5 s / 0.1 s would need no back-off at all
+    assert 2 <= accepted <= 6
+    assert [w for _, w in shorts[:4]] == pytest.approx([0.1, 0.2, 0.4, 0.4][:len(shorts[:4])])
+    assert [n for n, _ in shorts] == list(range(1, len(shorts) + 1))
+
+
+def test_a_session_that_lasted_resets_the_back_off() -> None:
+    from papf_companion.mavlink.transport import ReconnectBackoff
+
+    b = ReconnectBackoff(initial_s=0.1, max_s=1.0, stable_s=5.0)
+    b.opened(0.0)
+    assert b.before_open(0.01) == pytest.approx(0.1)
+    b.opened(1.0)
+    assert b.before_open(1.01) == pytest.approx(0.2)
+    b.opened(2.0)
+    assert b.before_open(20.0) == 0.0 and b.short_sessions == 0
+
+
+def test_repeat_log_says_a_repetition_once_with_a_count() -> None:
+    from papf_companion.mavlink.transport import RepeatLog
+
+    log = RepeatLog(every=100)
+    said = [n for n in (log.note("closed") for _ in range(250)) if n is not None]
+    assert said == [1, 100, 200]
+    assert log.flush("closed") == 50 and log.note("closed") == 1

@@ -201,3 +201,11 @@ def test_the_lowest_allowed_guidance_rate_loads_with_the_keepup_defaults(
     under keepup must still load, since the user wrote no keepup value to fix."""
     cfg = load_service_config(write(tmp_path, BASE + "guidance: {rate_hz: 1}\n"))
     assert cfg.keepup.max_target_interval_s > 1.0 / cfg.guidance.rate_hz
+
+
+def test_log_rotation_and_plan_rate_are_configurable(tmp_path: Path) -> None:
+    cfg = load_service_config(write(tmp_path, BASE + "logs: {plan_every_s: 1.0, max_mb: 8, "
+                                               "keep: 3}\n"))
+    assert (cfg.logs.plan_every_s, cfg.logs.max_bytes, cfg.logs.keep) == (1.0, 8 << 20, 3)
+    with pytest.raises(ConfigError, match=r"logs\.keep"):
+        load_service_config(write(tmp_path, BASE + "logs: {keep: -1}\n"))
