@@ -20,6 +20,8 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from papf_companion.mavlink.signing import SigningSetup, apply_signing
+
 COMPANION_SYSTEM_ID = 1
 COMPANION_COMPONENT_ID = mavlink.MAV_COMP_ID_ONBOARD_COMPUTER
 
@@ -51,12 +53,17 @@ class MavCodec:
     """A MAVLink 2 parser plus an encoder stamping the companion's ids and sequence."""
 
     def __init__(self, system_id: int = COMPANION_SYSTEM_ID,
-                 component_id: int = COMPANION_COMPONENT_ID) -> None:
+                 component_id: int = COMPANION_COMPONENT_ID, *,
+                 signing: SigningSetup | None = None) -> None:
         for name, value in (("system_id", system_id), ("component_id", component_id)):
             if not isinstance(value, int) or not 1 <= value <= 255:
                 raise ValueError(f"{name} must be a whole number in 1..255, got {value!r}")
         self._mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
         self._mav.robust_parsing = True
+        self.signing = signing
+        """MAVLink 2 signing: every frame sent is signed; see mavlink.signing."""
+        if signing is not None:
+            apply_signing(self._mav, signing)
         self.counters: Counter[str] = Counter()
         """``received`` (good messages), ``bad_prefix`` runs and ``junk_bytes``, ``bad_crc``,
         ``bad_length``, ``bad_flags``, ``bad_signature``, ``bad_other``, ``unknown_id``,

@@ -153,13 +153,15 @@ class CompanionService:
         self.exit_when_done = exit_when_done
         self.endpoint = parse_url(cfg.connection.url)
         conn = cfg.connection
-        self.codec = MavCodec(conn.source_system, conn.source_component)
+        self.codec = MavCodec(conn.source_system, conn.source_component, signing=conn.signing)
         self.link = VehicleLink(system_id=conn.source_system,
                                 target_system=conn.source_system,
                                 component_id=conn.source_component,
                                 link_timeout_s=conn.link_timeout_s,
                                 command_timeout_s=conn.command_timeout_s,
-                                command_retries=conn.command_retries)
+                                command_retries=conn.command_retries,
+                                autopilot_component=conn.autopilot_component,
+                                autopilot_ids=conn.autopilot_ids)
         self.clock = VehicleClock(cfg.clock.time_scale, lockstep=cfg.clock.lockstep,
                                   silence_grace_s=cfg.clock.silence_grace_s)
         k = cfg.keepup

@@ -20,6 +20,7 @@ from shapely.geometry import Polygon
 from papf_companion.config.errors import ConfigError
 from papf_companion.config.scenario import planner_params
 from papf_companion.config.yamlio import Section, load_yaml
+from papf_companion.mavlink.signing import SigningSetup
 from papf_companion.planning import PlannerParams, Variant
 
 COMMAND_KINDS = ("attitude", "velocity")
@@ -40,6 +41,23 @@ class ConnectionConfig:
     link_timeout_s: float = 3.0
     command_timeout_s: float = 1.0
     command_retries: int = 3
+    signing_key_file: Path | None = None
+    """MAVLink 2 signing key (64 hex digits or a MAVProxy passphrase; mode 600)."""
+    signing_link_id: int = 0
+    require_signed: bool = False
+    """Ignore unsigned or wrongly signed frames from the vehicle (needs the key file)."""
+    signing: SigningSetup | None = field(default=None, repr=False, compare=False)
+    """The key read at load time, with the timestamp start; None without signing."""
+    autopilot_component: int | None = 1
+    """The autopilot's component id (ArduPilot: 1); None takes any component."""
+    autopilot_any_firmware: bool = False
+    """Take a non-ArduPilot autopilot (any MAV_AUTOPILOT but INVALID)."""
+
+    @property
+    def autopilot_ids(self) -> frozenset[int] | None:
+        from papf_companion.mavlink.vehicle import ARDUPILOT_IDS
+
+        return None if self.autopilot_any_firmware else ARDUPILOT_IDS
 
 
 @dataclass(frozen=True)
@@ -178,12 +196,35 @@ def _rate(sec: Section, key: str, default: float, low: float = 0.0, high: float 
     return sec.number(key, default, min_value=low, max_value=high, min_exclusive=low == 0.0)
 
 
-def _connection(sec: Section | None) -> ConnectionConfig:
+def _signing(sec: Section, base: Path) -> tuple[Path | None, int, bool, SigningSetup | None]:
+    import time
+
+    from papf_companion.mavlink.signing import SigningKeyError, read_key_file, signing_timestamp
+
+    raw = sec.text("signing_key_file", "") if sec.has("signing_key_file") else ""
+    path = None if not raw else (Path(raw) if Path(raw).is_absolute() else base / raw)
+    link_id = sec.integer("signing_link_id", 0, min_value=0, max_value=255)
+    require = sec.boolean("require_signed", False)
+    if path is None:
+        if require:
+            sec.fail("require_signed", "needs a key", "set connection.signing_key_file")
+        return None, link_id, require, None
+    try:
+        key = read_key_file(path)
+    except SigningKeyError as exc:
+        sec.fail("signing_key_file", str(exc), "see docs/deploy.md, MAVLink 2 signing")
+    setup = SigningSetup(key, link_id, signing_timestamp(time.time()), require)
+    return path, link_id, require, setup
+
+
+def _connection(sec: Section | None, base: Path) -> ConnectionConfig:
     if sec is None:
         return ConnectionConfig()
     d = ConnectionConfig()
     url = sec.text("url", d.url)
     _check_url(sec, "url", url)
+    key_file, link_id, require, setup = _signing(sec, base)
+    component = sec.integer("autopilot_component", 1, min_value=0, max_value=255)
     out = ConnectionConfig(
         url=url,
         source_system=sec.integer("source_system", d.source_system, min_value=1, max_value=255),
@@ -198,6 +239,12 @@ def _connection(sec: Section | None) -> ConnectionConfig:
             "command_timeout_s", d.command_timeout_s, min_value=0.1, max_value=30.0
         ),
         command_retries=sec.integer("command_retries", d.command_retries, max_value=20),
+        signing_key_file=key_file,
+        signing_link_id=link_id,
+        require_signed=require,
+        signing=setup,
+        autopilot_component=component or None,
+        autopilot_any_firmware=sec.boolean("autopilot_any_firmware", False),
     )
     sec.done()
     return out
@@ -475,7 +522,7 @@ def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceC
         raise ConfigError(file, "", "the file is empty", "start from config/service.yaml")
     base = Path(path).resolve().parent
     top = Section(data, "", file, lines)
-    connection = _connection(top.section("connection", required=False))
+    connection = _connection(top.section("connection", required=False), base)
     if url is not None:
         problem = _url_problem(url)
         if problem is not None:

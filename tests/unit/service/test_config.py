@@ -209,3 +209,31 @@ def test_log_rotation_and_plan_rate_are_configurable(tmp_path: Path) -> None:
     assert (cfg.logs.plan_every_s, cfg.logs.max_bytes, cfg.logs.keep) == (1.0, 8 << 20, 3)
     with pytest.raises(ConfigError, match=r"logs\.keep"):
         load_service_config(write(tmp_path, BASE + "logs: {keep: -1}\n"))
+
+
+def test_signing_key_file_is_read_and_checked(tmp_path: Path) -> None:
+    import os
+
+    from papf_companion.mavlink.signing import passphrase_key
+
+    key = tmp_path / "signing.key"
+    key.write_text("sea-trial-7\n")
+    os.chmod(key, 0o600)
+    text = BASE + "connection: {signing_key_file: signing.key, require_signed: true}\n"
+    cfg = load_service_config(write(tmp_path, text))
+    assert cfg.connection.signing is not None
+    assert cfg.connection.signing.key == passphrase_key("sea-trial-7")
+    assert cfg.connection.signing.require_signed and cfg.connection.signing.initial_timestamp > 0
+    os.chmod(key, 0o644)
+    with pytest.raises(ConfigError, match="chmod 600"):
+        load_service_config(write(tmp_path, text))
+    with pytest.raises(ConfigError, match="signing_key_file"):
+        load_service_config(write(tmp_path, BASE + "connection: {require_signed: true}\n"))
+
+
+def test_the_autopilot_pick_can_be_overridden(tmp_path: Path) -> None:
+    cfg = load_service_config(write(tmp_path, BASE))
+    assert cfg.connection.autopilot_component == 1 and cfg.connection.autopilot_ids
+    cfg = load_service_config(write(tmp_path, BASE + "connection: {autopilot_component: 0, "
+                                               "autopilot_any_firmware: true}\n"))
+    assert cfg.connection.autopilot_component is None and cfg.connection.autopilot_ids is None
