@@ -58,6 +58,8 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="stop after T simulated seconds")
     p.add_argument("--truth", type=Path, metavar="FILE", help="write the truth log (JSONL)")
     p.add_argument("--tlog", type=Path, metavar="FILE", help="write a MAVLink .tlog")
+    p.add_argument("--state", type=Path, metavar="FILE",
+                   help="keep what survives a restart here (the MAVLink signing key)")
     return p
 
 
@@ -109,7 +111,8 @@ def make_simulation(argv: list[str] | None = None) -> Simulation:
     speedup = None if args.lockstep else (args.speedup if args.speedup is not None else 1.0)
     options = SimOptions(listens=listens, outs=outs, speedup=speedup,
                          duration_s=args.duration_s, seed=args.seed, truth_path=args.truth,
-                         tlog_path=args.tlog, lockstep_timeout_s=args.lockstep_timeout_s)
+                         tlog_path=args.tlog, lockstep_timeout_s=args.lockstep_timeout_s,
+                         state_path=args.state)
     scenario, options, settle = apply_sim_overrides(
         scenario, options, speedup_from_cli=args.speedup is not None or args.lockstep)
     try:

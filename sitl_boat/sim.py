@@ -31,6 +31,7 @@ from sitl_boat.clock import FrameClock
 from sitl_boat.link import Endpoint, LinkHub, TcpLink
 from sitl_boat.lockstep import DEFAULT_TIMEOUT_S, Lockstep
 from sitl_boat.scenario import Scenario
+from sitl_boat.signing import VehicleSigning
 from sitl_boat.tlog import TlogWriter
 from sitl_boat.world import World
 
@@ -58,6 +59,8 @@ class SimOptions:
     epoch_unix_s: float | None = None
     lockstep_timeout_s: float = DEFAULT_TIMEOUT_S
     """Lockstep: wall seconds a joined client may take to answer before the sim goes on."""
+    state_path: Path | None = None
+    """What survives a restart (the MAVLink signing key and timestamp), as JSON."""
 
 
 def sim_param_specs(scenario: Scenario, options: SimOptions, settle_s: float,
@@ -183,6 +186,7 @@ class Simulation:
         self.tlog: TlogWriter | None = None
         """Opened by open() once the sockets are bound, so a failed start leaves it alone."""
         self._tlog_codec = MavCodec()
+        self.signing = VehicleSigning(options.state_path)
         self.stepper = Stepper(self.world, self.autopilot, self.dt_s)
         self._stop = False
         self._started = False
@@ -332,6 +336,9 @@ class Simulation:
                 for msg in link.codec.decode(event.data):
                     if self.tlog is not None:
                         self.tlog.write(self.epoch_unix_s + now, bytes(msg.get_msgbuf()))
+                    if msg.get_type() == "SETUP_SIGNING":
+                        self.signing.handle_setup(msg)
+                        continue
                     if ls is not None and msg.get_type() == "TIMESYNC":
                         if msg.tc1 == 0:
                             ls.join(event.link)
@@ -342,8 +349,12 @@ class Simulation:
                 if bad:
                     ap.count_malformed(bad)
             elif event.kind == "open":
+                opened = self.hub.links.get(event.link)
+                if opened is not None:
+                    self.signing.attach(event.link, opened.codec)
                 ap.add_link(event.link)
             elif event.kind == "close":
+                self.signing.detach(event.link)
                 ap.remove_link(event.link)
                 if ls is not None:
                     ls.leave(event.link)
@@ -442,6 +453,7 @@ class Simulation:
             self.hub.flush(0.5)
         finally:
             self.hub.close()
+            self.signing.save()
             if self.tlog is not None:
                 self.tlog.close()
             if self.options.truth_path is not None:

@@ -120,7 +120,7 @@ def _signature_first(mav: Any, key: bytes) -> Callable[[bytearray, int, int], bo
     stranger without the key could cut the vehicle off. The C library (and so ArduPilot)
     checks the signature first; so does this.
     """
-    original = mav.check_signature
+    original = type(mav).check_signature.__get__(mav)  # pymavlink's own, never a wrapper
 
     def check(msgbuf: bytearray, src_system: int, src_component: int) -> bool:
         if hashlib.sha256(key + bytes(msgbuf[:-6])).digest()[:6] != bytes(msgbuf[-6:]):

@@ -36,6 +36,11 @@ class MavCodec:
         self.encode_failed: Counter[str] = Counter()
         """Messages dropped because they could not be packed, by message name."""
 
+    @property
+    def mav(self) -> Any:
+        """The pymavlink MAVLink object (its ``signing`` is set up by sitl_boat.signing)."""
+        return self._mav
+
     def decode(self, data: bytes) -> list[Any]:
         """Every complete, valid message in ``data`` (partial frames are kept for later)."""
         out: list[Any] = []
