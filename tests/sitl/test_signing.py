@@ -205,3 +205,25 @@ def test_mavproxy_with_the_same_key_is_still_the_ground_station(
         reader.join(10)
     assert any("DO_SET_MODE: ACCEPTED" in ln for ln in lines), "".join(lines)
     m.close()
+
+
+def test_the_service_signs_and_requires_signatures_on_a_voyage(tmp_path: Path) -> None:
+    """The service with `require_signed` and the simulator with the same key: the voyage is
+    made, and every frame the service sent the vehicle was signed."""
+    from support.loop import run_loop, tlog_messages
+
+    key_file = tmp_path / "signing.key"
+    key_file.write_text(PASSPHRASE + "\n")
+    os.chmod(key_file, 0o600)
+    state = tmp_path / "sim-state.json"
+    state.write_text(json.dumps({"signing": {"key_hex": KEY.hex(), "timestamp": 0}}))
+    result = run_loop(tmp_path, "open_water.yaml", max_wall_s=240.0,
+                      overrides={"connection": {"signing_key_file": str(key_file),
+                                                "require_signed": True}},
+                      sitl_args=("--state", str(state)))
+    assert result.service_rc == 0, result.service_stderr
+    assert result.events_of("finished"), result.events[-5:]
+    from_service = [m for m in tlog_messages(result.out / "vehicle.tlog")
+                    if m.get_srcComponent() == 191]
+    assert len(from_service) > 100
+    assert all(m.get_msgbuf()[2] & mavutil.mavlink.MAVLINK_IFLAG_SIGNED for m in from_service)
