@@ -57,6 +57,7 @@ class FakeAutopilot:
         self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         self._sock.bind(("127.0.0.1", 0))
         self._sock.listen(4)
+        self._sock.settimeout(0.1)  # so that closing never waits on a blocked accept
         self.port = self._sock.getsockname()[1]
         self._senders: dict[tuple[int, int], mavlink.MAVLink] = {}
         self._conn: socket.socket | None = None
@@ -75,10 +76,8 @@ class FakeAutopilot:
 
     def __exit__(self, *exc: object) -> None:
         self._stop.set()
-        self._sock.close()
-        if self._conn is not None:
-            self._conn.close()
         self._thread.join(5)
+        self._sock.close()
 
     def send(self, msg: Any, src_system: int = 1, src_component: int = 1) -> None:
         """Encode and send one message now (dropped when no client is connected)."""
@@ -117,6 +116,8 @@ class FakeAutopilot:
         while not self._stop.is_set():
             try:
                 conn, _ = self._sock.accept()
+            except TimeoutError:
+                continue
             except OSError:
                 return
             conn.settimeout(0.05)
