@@ -22,17 +22,26 @@ class LinkLost:
 
 @dataclass(frozen=True, slots=True)
 class ModeChanged:
-    """The heartbeat's custom_mode changed; ``old`` is None on the first heartbeat."""
+    """The heartbeat's custom_mode changed; ``old`` is None on the first heartbeat.
+
+    ``reboot`` is True when the vehicle itself did it by restarting: the new mode is
+    INITIALISING (ArduPilot enters it only at boot) while it was in another mode. Nobody's
+    decision, so never an operator's action."""
 
     old: str | None
     new: str
+    reboot: bool = False
 
 
 @dataclass(frozen=True, slots=True)
 class ArmedChanged:
-    """The heartbeat's SAFETY_ARMED flag changed (also reported on the first heartbeat)."""
+    """The heartbeat's SAFETY_ARMED flag changed (also reported on the first heartbeat).
+
+    ``reboot`` is True for the disarm that comes with a restart (the same heartbeat says
+    INITIALISING, or a booting system status)."""
 
     armed: bool
+    reboot: bool = False
 
 
 @dataclass(frozen=True, slots=True)

@@ -323,15 +323,22 @@ class VehicleLink:
             events.append(LinkUp(source[0], source[1]))
         self.vehicle_type = msg.type
         self.system_status = msg.system_status
+        booting = msg.custom_mode == mavlink.ROVER_MODE_INITIALIZING or msg.system_status in (
+            mavlink.MAV_STATE_UNINIT, mavlink.MAV_STATE_BOOT)
+        restarted = booting and self.mode is not None \
+            and self.mode != mavlink.ROVER_MODE_INITIALIZING
+        if restarted:
+            self.boot_times.boot_banner()  # its time going back next is the new boot's
         if msg.custom_mode != self.mode:
             old = self.mode_name
             self.mode = msg.custom_mode
             self.mode_name = messages.mode_name(msg.custom_mode)
-            events.append(ModeChanged(old, self.mode_name))
+            events.append(ModeChanged(old, self.mode_name, reboot=restarted))
         armed = bool(msg.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
         if armed != self.armed:
+            was_armed = self.armed
             self.armed = armed
-            events.append(ArmedChanged(armed))
+            events.append(ArmedChanged(armed, reboot=restarted and bool(was_armed)))
         return events
 
     def _on_boot_time(self, msg: Any) -> list[Event]:
@@ -404,6 +411,12 @@ class VehicleLink:
                              f"{msg.get_type()}")
         self._commands[msg.command] = _PendingCommand(msg, now_s)
         return [msg]
+
+    def cancel_command(self, command: int) -> bool:
+        """Withdraw a pending command: no more resends, no CommandResult. For a request
+        whose cause has cleared (a HOLD asked for during an outage that is over), which
+        must not be delivered late. True if one was pending."""
+        return self._commands.pop(command, None) is not None
 
     def request_params(self, names: list[str] | tuple[str, ...], now_s: float, *,
                        retries: int | None = None) -> list[Any]:

@@ -420,3 +420,31 @@ def test_an_implausible_wp_speed_is_refused_counted_and_explained(value: float) 
         link.param_problems["WP_SPEED"]
     link.on_message(_param("WP_SPEED", 2.5), 0.2)
     assert link.params["WP_SPEED"] == 2.5 and "WP_SPEED" not in link.param_problems
+
+
+def test_a_withdrawn_command_is_not_resent_late() -> None:
+    """A HOLD asked for during an outage must not arrive after the outage is over."""
+    link = _up(VehicleLink(command_timeout_s=1.0, command_retries=3))
+    link.send_command(messages.set_mode(1, 1, 4), 0.0)
+    assert link.cancel_command(mavlink.MAV_CMD_DO_SET_MODE)
+    events, out = link.tick(1.5)
+    assert [m for m in out if m.get_type() == "COMMAND_LONG"] == []
+    assert not [e for e in events if isinstance(e, CommandResult)]
+    assert link.pending_commands == () and not link.cancel_command(mavlink.MAV_CMD_DO_SET_MODE)
+
+
+def test_a_reboot_seen_in_the_heartbeat_is_the_vehicles_doing() -> None:
+    """GUIDED -> INITIALISING and the disarm with it are a restart, not the operator."""
+    link = _up(VehicleLink())
+    link.on_message(_autopilot_hb(mode=15, base_mode=ARMED), 0.5)
+    link.on_message(_attitude(600_000), 0.6)
+    boot = _from(1, 1, mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 1,
+        mavlink.ROVER_MODE_INITIALIZING, mavlink.MAV_STATE_BOOT, 3))
+    events = link.on_message(boot, 1.0)
+    assert ModeChanged("GUIDED", "INITIALISING", reboot=True) in events
+    assert ArmedChanged(False, reboot=True) in events
+    assert link.on_message(_attitude(900), 1.1) == [VehicleRebooted()]  # at once
+    # the boot then selects the initial mode: not a restart, and old is INITIALISING
+    events = link.on_message(_autopilot_hb(mode=0), 2.0)
+    assert events == [ModeChanged("INITIALISING", "MANUAL")]
