@@ -31,6 +31,7 @@ from sitl_boat.clock import FrameClock
 from sitl_boat.link import Endpoint, LinkHub, TcpLink
 from sitl_boat.lockstep import DEFAULT_TIMEOUT_S, Lockstep
 from sitl_boat.scenario import Scenario
+from sitl_boat.signing import VehicleSigning
 from sitl_boat.tlog import TlogWriter
 from sitl_boat.world import World
 
@@ -60,6 +61,8 @@ class SimOptions:
     """Lockstep: wall seconds a joined client may take to answer before the sim goes on."""
     nmea_out: Endpoint | None = None
     """Also send the AIS receiver's traffic as NMEA AIVDM to this UDP address."""
+    state_path: Path | None = None
+    """What survives a restart (the MAVLink signing key and timestamp), as JSON."""
 
 
 def sim_param_specs(scenario: Scenario, options: SimOptions, settle_s: float,
@@ -190,6 +193,7 @@ class Simulation:
         self.tlog: TlogWriter | None = None
         """Opened by open() once the sockets are bound, so a failed start leaves it alone."""
         self._tlog_codec = MavCodec()
+        self.signing = VehicleSigning(options.state_path)
         self.stepper = Stepper(self.world, self.autopilot, self.dt_s)
         self.nmea_out: Any = None
         if options.nmea_out is not None:
@@ -347,6 +351,9 @@ class Simulation:
                 for msg in link.codec.decode(event.data):
                     if self.tlog is not None:
                         self.tlog.write(self.epoch_unix_s + now, bytes(msg.get_msgbuf()))
+                    if msg.get_type() == "SETUP_SIGNING":
+                        self.signing.handle_setup(msg)
+                        continue
                     if ls is not None and msg.get_type() == "TIMESYNC":
                         if msg.tc1 == 0:
                             ls.join(event.link)
@@ -357,8 +364,12 @@ class Simulation:
                 if bad:
                     ap.count_malformed(bad)
             elif event.kind == "open":
+                opened = self.hub.links.get(event.link)
+                if opened is not None:
+                    self.signing.attach(event.link, opened.codec)
                 ap.add_link(event.link)
             elif event.kind == "close":
+                self.signing.detach(event.link)
                 ap.remove_link(event.link)
                 if ls is not None:
                     ls.leave(event.link)
@@ -459,6 +470,7 @@ class Simulation:
             self.hub.close()
             if self.nmea_out is not None:
                 self.nmea_out.close()
+            self.signing.save()
             if self.tlog is not None:
                 self.tlog.close()
             if self.options.truth_path is not None:

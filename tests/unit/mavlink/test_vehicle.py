@@ -276,14 +276,67 @@ def _attitude(boot_ms: int) -> Any:
     return _from(1, 1, mavlink.MAVLink_attitude_message(boot_ms, 0, 0, 0, 0, 0, 0))
 
 
-def test_reboot_when_boot_time_goes_back_more_than_a_few_seconds() -> None:
+def test_reboot_when_boot_time_goes_back_in_a_consistent_stream() -> None:
     link = _up(VehicleLink())
     assert link.on_message(_attitude(100_000), 0.0) == []
     assert link.on_message(_attitude(99_950), 0.1) == []  # messages slightly out of order
-    assert link.on_message(_attitude(1_200), 0.2) == [VehicleRebooted()]
-    assert link.time_boot_ms == 1_200
-    link.on_message(_attitude(2**32 - 500), 0.3)
-    assert link.on_message(_attitude(300), 0.4) == []  # uint32 wrap after 49.7 days
+    assert link.on_message(_attitude(1_200), 0.2) == []  # one message: not yet
+    assert link.on_message(_attitude(1_300), 0.3) == []
+    assert link.on_message(_attitude(1_400), 0.4) == [VehicleRebooted()]
+    assert link.time_boot_ms == 1_400
+    link.on_message(_attitude(2**32 - 500), 0.5)
+    link.on_message(_attitude(2**32 - 400), 0.6)
+    assert link.on_message(_attitude(2**32 - 300), 0.7) == []  # a stream far ahead: followed
+    assert link.on_message(_attitude(300), 0.8) == []  # uint32 wrap after 49.7 days
+
+
+def test_one_message_stamped_in_the_past_is_not_a_reboot() -> None:
+    link = _up(VehicleLink())
+    link.on_message(_attitude(100_000), 0.0)
+    assert link.on_message(_attitude(95_000), 0.1) == []  # 5 s in the past, alone
+    assert link.on_message(_attitude(100_100), 0.2) == []
+    assert link.counters["bad_boot_time"] == 1 and link.time_boot_ms == 100_100
+
+
+def test_the_firmware_banner_confirms_a_reboot_at_once() -> None:
+    link = _up(VehicleLink())
+    link.on_message(_attitude(600_000), 0.0)
+    banner = _from(1, 1, mavlink.MAVLink_statustext_message(6, b"ArduRover V4.5.7 (2a3dc4b7)"))
+    link.on_message(banner, 0.1)
+    assert link.on_message(_attitude(1_500), 0.2) == [VehicleRebooted()]
+
+
+def test_a_spoofed_heartbeat_from_the_autopilots_ids_changes_nothing() -> None:
+    """(1,1) of type GCS with autopilot INVALID is not the vehicle in MANUAL, disarmed."""
+    link = _up(VehicleLink())
+    link.on_message(_autopilot_hb(mode=15, base_mode=ARMED), 1.0)
+    assert (link.mode_name, link.armed) == ("GUIDED", True)
+    spoof = _from(1, 1, mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
+    assert link.on_message(spoof, 1.1) == []
+    assert (link.mode_name, link.armed) == ("GUIDED", True)
+    assert link.counters["bad_identity"] == 1
+    assert link.last_heartbeat_s == 1.0  # nor does it keep the link alive
+
+
+def test_a_component_other_than_1_is_not_locked_on_by_default() -> None:
+    """A (1,2) "autopilot" heard first is not the autopilot; (1,1) is then found."""
+    link = VehicleLink()
+    other = _from(1, 2, mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0, 3))
+    assert link.on_message(other, 0.0) == [] and link.target is None
+    assert link.on_message(_autopilot_hb(), 0.1)[0] == LinkUp(1, 1)
+
+
+def test_non_ardupilot_autopilots_need_the_override() -> None:
+    px4 = _from(1, 1, mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_PX4, 0, 0, 0, 3))
+    assert VehicleLink().on_message(px4, 0.0) == []
+    link = VehicleLink(autopilot_ids=None)
+    assert link.on_message(px4, 0.0)[0] == LinkUp(1, 1)
+    onboard = _from(1, 5, mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0, 3))
+    assert VehicleLink(autopilot_component=5).on_message(onboard, 0.0)[0] == LinkUp(1, 5)
 
 
 def test_bad_times_and_settings_are_refused() -> None:
@@ -354,3 +407,44 @@ def test_silent_vehicle_is_link_lost_in_vehicle_time(driver: Any) -> None:
     events = s.run(3.5)
     assert [e for e in events if isinstance(e, LinkLost)] == [LinkLost(pytest.approx(3.02,
                                                                                       abs=0.05))]
+
+
+@pytest.mark.parametrize("value", [1e30, 0.0, -2.0, 51.0])
+def test_an_implausible_wp_speed_is_refused_counted_and_explained(value: float) -> None:
+    link = _up(VehicleLink())
+    events = link.on_message(_param("WP_SPEED", value), 0.1)
+    assert len(events) == 1 and math.isnan(events[0].value)
+    assert math.isnan(link.params["WP_SPEED"])
+    assert link.counters["bad_param"] == 1
+    assert "WP_SPEED" in link.param_problems["WP_SPEED"] and "plausible" in \
+        link.param_problems["WP_SPEED"]
+    link.on_message(_param("WP_SPEED", 2.5), 0.2)
+    assert link.params["WP_SPEED"] == 2.5 and "WP_SPEED" not in link.param_problems
+
+
+def test_a_withdrawn_command_is_not_resent_late() -> None:
+    """A HOLD asked for during an outage must not arrive after the outage is over."""
+    link = _up(VehicleLink(command_timeout_s=1.0, command_retries=3))
+    link.send_command(messages.set_mode(1, 1, 4), 0.0)
+    assert link.cancel_command(mavlink.MAV_CMD_DO_SET_MODE)
+    events, out = link.tick(1.5)
+    assert [m for m in out if m.get_type() == "COMMAND_LONG"] == []
+    assert not [e for e in events if isinstance(e, CommandResult)]
+    assert link.pending_commands == () and not link.cancel_command(mavlink.MAV_CMD_DO_SET_MODE)
+
+
+def test_a_reboot_seen_in_the_heartbeat_is_the_vehicles_doing() -> None:
+    """GUIDED -> INITIALISING and the disarm with it are a restart, not the operator."""
+    link = _up(VehicleLink())
+    link.on_message(_autopilot_hb(mode=15, base_mode=ARMED), 0.5)
+    link.on_message(_attitude(600_000), 0.6)
+    boot = _from(1, 1, mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, 1,
+        mavlink.ROVER_MODE_INITIALIZING, mavlink.MAV_STATE_BOOT, 3))
+    events = link.on_message(boot, 1.0)
+    assert ModeChanged("GUIDED", "INITIALISING", reboot=True) in events
+    assert ArmedChanged(False, reboot=True) in events
+    assert link.on_message(_attitude(900), 1.1) == [VehicleRebooted()]  # at once
+    # the boot then selects the initial mode: not a restart, and old is INITIALISING
+    events = link.on_message(_autopilot_hb(mode=0), 2.0)
+    assert events == [ModeChanged("INITIALISING", "MANUAL")]
