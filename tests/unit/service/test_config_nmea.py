@@ -9,7 +9,7 @@ import pytest
 from papf_companion.config.errors import ConfigError
 from papf_companion.service.config import load_service_config
 
-BASE = "origin: {lat_deg: 50.78, lon_deg: -1.2}\n"
+BASE = "origin: {lat_deg: 50.78, lon_deg: -1.2}\ngoals: {source: mission}\n"
 
 
 def _load(tmp_path: Path, text: str):
