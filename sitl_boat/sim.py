@@ -25,11 +25,13 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl_boat.autopilot import Autopilot, MavCodec, Outgoing
+from sitl_boat.autopilot.core import COMPID, SYSID
 from sitl_boat.autopilot.estimate import DEFAULT_EKF_SETTLE_S
 from sitl_boat.autopilot.params import ParamSpec, ParamType
 from sitl_boat.clock import FrameClock
 from sitl_boat.link import Endpoint, LinkHub, TcpLink
 from sitl_boat.lockstep import DEFAULT_TIMEOUT_S, Lockstep
+from sitl_boat.routing import Router
 from sitl_boat.scenario import Scenario
 from sitl_boat.tlog import TlogWriter
 from sitl_boat.world import World
@@ -184,6 +186,8 @@ class Simulation:
         """Opened by open() once the sockets are bound, so a failed start leaves it alone."""
         self._tlog_codec = MavCodec()
         self.stepper = Stepper(self.world, self.autopilot, self.dt_s)
+        self.router = Router(SYSID, COMPID)
+        """Forwards what one client sends to the others, as ArduPilot's MAVLink routing."""
         self._stop = False
         self._started = False
         self._encode_warned: set[str] = set()
@@ -337,7 +341,15 @@ class Simulation:
                             ls.join(event.link)
                         else:
                             ls.answer(event.link, int(msg.ts1), time.monotonic())
-                    ap.receive(event.link, msg, now)
+                    decision = self.router.decide(event.link, msg, self.hub.links)
+                    if decision.forward:
+                        raw = bytes(msg.get_msgbuf())
+                        for other in decision.forward:
+                            self.hub.send(other, raw)
+                    if decision.local:
+                        ap.receive(event.link, msg, now, for_us=True)
+                    else:
+                        ap.count_not_for_us()
                 bad = link.codec.bad_frames + link.codec.parse_errors - before
                 if bad:
                     ap.count_malformed(bad)
@@ -345,6 +357,7 @@ class Simulation:
                 ap.add_link(event.link)
             elif event.kind == "close":
                 ap.remove_link(event.link)
+                self.router.drop_link(event.link)
                 if ls is not None:
                     ls.leave(event.link)
         self._flush()

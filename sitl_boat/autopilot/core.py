@@ -333,8 +333,16 @@ class Autopilot:
     def count_malformed(self, n: int) -> None:
         self.counters.malformed += n
 
-    def receive(self, link: int, msg: Any, now_s: float) -> None:
-        """Handle one decoded message that arrived on ``link``; never raises on bad content."""
+    def count_not_for_us(self) -> None:
+        """A message the router only forwarded (it was for another system or component)."""
+        self.counters.not_for_us += 1
+
+    def receive(self, link: int, msg: Any, now_s: float, *, for_us: bool = False) -> None:
+        """Handle one decoded message that arrived on ``link``; never raises on bad content.
+
+        ``for_us``: the router has already decided the vehicle handles it (see
+        sitl_boat/routing.py); otherwise its target ids are checked here.
+        """
         self.now_s = now_s
         self.counters.received += 1
         if link not in self.links:
@@ -345,8 +353,8 @@ class Autopilot:
             return
         target_system = getattr(msg, "target_system", 0)
         target_component = getattr(msg, "target_component", 0)
-        if target_system not in (0, SYSID) or (
-                target_system == SYSID and target_component not in (0, COMPID)):
+        if not for_us and (target_system not in (0, SYSID) or (
+                target_system == SYSID and target_component not in (0, COMPID))):
             self.counters.not_for_us += 1
             return
         handler = _HANDLERS.get(name)

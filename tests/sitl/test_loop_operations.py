@@ -127,6 +127,12 @@ def ground_station(port: int, *, lockstep: bool = True) -> mavutil.mavfile:
     return m
 
 
+def from_vehicle(msg: Any) -> bool:
+    """sitl-boat forwards the companion's heartbeat to the ground station, as ArduPilot does:
+    a mode or arming state is read from the vehicle's own (component 1)."""
+    return msg.get_srcComponent() == 1
+
+
 def command_ok(m: mavutil.mavfile, command: int) -> None:
     ack = wait_for(m, lambda a: a.command == command, "COMMAND_ACK", 30.0)
     assert ack.result == mavlink.MAV_RESULT_ACCEPTED, ack
@@ -136,7 +142,7 @@ def select_mode(m: mavutil.mavfile, name: str, number: int) -> float:
     """Select a mode as an operator does; the vehicle time at which the vehicle reports it."""
     m.set_mode(name)
     command_ok(m, mavlink.MAV_CMD_DO_SET_MODE)
-    wait_for(m, lambda hb: hb.custom_mode == number, "HEARTBEAT", 30.0)
+    wait_for(m, lambda hb: from_vehicle(hb) and hb.custom_mode == number, "HEARTBEAT", 30.0)
     return vehicle_time_s(m)
 
 
@@ -146,7 +152,8 @@ def hand_over(m: mavutil.mavfile) -> float:
     t_s = select_mode(m, "GUIDED", GUIDED)
     m.arducopter_arm()
     command_ok(m, mavlink.MAV_CMD_COMPONENT_ARM_DISARM)
-    wait_for(m, lambda hb: hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED, "HEARTBEAT", 30.0)
+    wait_for(m, lambda hb: from_vehicle(hb) and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED,
+             "HEARTBEAT", 30.0)
     return t_s
 
 
@@ -164,7 +171,8 @@ def modes_until(m: mavutil.mavfile, t_end_s: float) -> list[tuple[float, int]]:
                            blocking=True, timeout=5.0)
         assert msg is not None, "the simulator went quiet"
         if msg.get_type() == "HEARTBEAT":
-            out.append((now_s, msg.custom_mode))
+            if from_vehicle(msg):
+                out.append((now_s, msg.custom_mode))
         else:
             now_s = msg.time_boot_ms / 1000.0
     return out
@@ -567,7 +575,7 @@ def test_signal_mid_run_exits_zero_after_hold(tmp_path, sig: signal.Signals) -> 
         m = ground_station(sitl.port)
         try:
             signal_s = wait_vehicle_time(m, under_way(m) + 20.0)
-            hb = m.messages["HEARTBEAT"]
+            hb = wait_for(m, from_vehicle, "HEARTBEAT", 30.0)
             assert hb.custom_mode == GUIDED and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
             os.kill(service.pid, sig)
             # keep reading (this client is in the lockstep) while the service leaves
