@@ -230,6 +230,10 @@ class MissionProtocol:
         self.items = up.items
         self.current_seq = 1 if len(self.items) > 1 else 0
         self._ack(up.link, msg, ACCEPTED)
+        if up.count:
+            # MissionItemProtocol_Waypoints::complete: only the uploading link hears it; the
+            # others see the change in MISSION_CURRENT.total
+            self._send(up.link, mavlink.MAVLink_statustext_message(6, b"Flight plan received"))
         self._on_changed()
 
     def handle_request_list(self, msg: Any, link: int) -> None:
