@@ -58,6 +58,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--link-gap-s", type=_positive_s, default=LINK_GAP_S,
                    help="silence beyond the usual heartbeat interval that counts as a link gap "
                    f"(default {LINK_GAP_S:g} s)")
+    p.add_argument("--shadow", action="store_true",
+                   help="compare the service's plans (--events) with what the boat did")
     p.add_argument("--no-figures", action="store_true", help="write summary.json only")
     p.add_argument("--no-progress", action="store_true", help="never draw a progress bar")
     p.set_defaults(func=run)
@@ -89,6 +91,8 @@ def _run(args: argparse.Namespace) -> int:
     from papf_companion.analysis.progress import ProgressBar
     from papf_companion.analysis.tlog import read_tlog
 
+    if args.shadow and not args.events:
+        raise LogError("--shadow needs --events EVENTS.jsonl: the plans to compare")
     csv_types = parse_types(args.csv) if args.csv else None
     chart = None
     if args.scenario:
@@ -112,6 +116,10 @@ def _run(args: argparse.Namespace) -> int:
 
     result = analyze(scan, file_name=log.name, chart=chart, events=events,
                      near_miss_m=args.near_miss_m, link_gap_s=args.link_gap_s)
+    if args.shadow:
+        from papf_companion.analysis.shadow import shadow_report
+
+        result.summary["shadow"] = shadow_report(log, args.events)
     try:
         out.mkdir(parents=True, exist_ok=True)
         written = [out / "summary.json"]
@@ -130,6 +138,10 @@ def _run(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise LogError(f"{out}: cannot write the results ({exc.strerror or exc})") from None
     print(human_summary(result.summary))
+    if "shadow" in result.summary:
+        from papf_companion.analysis.shadow import shadow_line
+
+        print(shadow_line(result.summary["shadow"]))
     print("wrote " + ", ".join(str(p) for p in written))
     return 0
 

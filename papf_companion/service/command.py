@@ -30,6 +30,9 @@ def register(sub: Any) -> None:
                           "simulator's --speedup)")
     run.add_argument("--exit-when-done", action="store_true",
                      help="exit 0 once the last goal is reached (default: keep running)")
+    run.add_argument("--shadow", action="store_true",
+                     help="plan, log and tell the ground station, but never send a target, a "
+                          "mode change or an arm command (sets guidance.mode: shadow)")
     run.add_argument("--quiet", action="store_true", help="no progress lines")
     run.set_defaults(func=run_command)
     chk = sub.add_parser("check-config", help="validate a service YAML file (exit 2 if bad)")
@@ -48,7 +51,8 @@ def check_command(args: argparse.Namespace) -> int:
     goals = (f"{len(cfg.goals.waypoints)} waypoint(s) from the file"
              if cfg.goals.source == "config" else "the autopilot's mission")
     print(f"{args.config}: ok — connect {cfg.connection.url}, guidance "
-          f"{cfg.guidance.rate_hz:g} Hz via {cfg.guidance.command}, engagement "
+          f"{cfg.guidance.rate_hz:g} Hz via {cfg.guidance.command} ({cfg.guidance.mode}), "
+          f"engagement "
           f"{cfg.guidance.engagement}, goals: {goals}, {len(cfg.chart.polygons)} static "
           f"obstacle(s)")
     return 0
@@ -71,14 +75,42 @@ def run_command(args: argparse.Namespace) -> int:
             return 2
         cfg = dataclasses.replace(cfg, clock=dataclasses.replace(cfg.clock,
                                                                  time_scale=args.time_scale))
+    problem = shadow_problem(cfg, args.shadow, CompanionService)
+    if problem:
+        print(f"papf-companion: {problem}", file=sys.stderr)
+        return 2
+    if args.shadow:
+        cfg = dataclasses.replace(cfg, guidance=dataclasses.replace(cfg.guidance,
+                                                                    mode="shadow"))
     progress = None if args.quiet else _progress_printer()
     service = CompanionService(cfg, log_dir=args.log_dir, progress=progress,
                                exit_when_done=args.exit_when_done)
     print(f"papf-companion: connecting to {cfg.connection.url}", file=sys.stderr, flush=True)
-    return asyncio.run(_run(service, args.exit_when_done))
+    return asyncio.run(_run(service, args.exit_when_done, progress))
 
 
-async def _run(service: Any, exit_when_done: bool) -> int:
+def shadow_problem(cfg: Any, shadow_flag: bool, service_cls: Any) -> str | None:
+    """Why shadow mode cannot start, or None. A service class honours it only if it says so
+    (``SUPPORTS_SHADOW = True``): a shadow run that steered would be worse than none."""
+    if not (shadow_flag or cfg.guidance.mode == "shadow"):
+        return None
+    if shadow_flag and cfg.guidance.engagement == "takeover":
+        return (f"--shadow: {cfg.source}: guidance.engagement is takeover, which changes the "
+                "mode and arms; shadow mode never does: set guidance.engagement: wait")
+    if not getattr(service_cls, "SUPPORTS_SHADOW", False):
+        return ("guidance.mode shadow: this service does not honour shadow mode yet and would "
+                "steer; refusing to start (run without --shadow / set guidance.mode: steer)")
+    return None
+
+
+async def _console(service: Any, progress: Any) -> None:
+    """The progress line also while no guidance cycle runs (no link yet, a dead link)."""
+    while True:
+        await asyncio.sleep(1.0)
+        progress(service.status)
+
+
+async def _run(service: Any, exit_when_done: bool, progress: Any = None) -> int:
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
     signalled: list[int] = []
@@ -89,7 +121,12 @@ async def _run(service: Any, exit_when_done: bool) -> int:
 
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, on_signal, sig)
-    status = await service.run(stop)
+    console = asyncio.create_task(_console(service, progress)) if progress else None
+    try:
+        status = await service.run(stop)
+    finally:
+        if console is not None:
+            console.cancel()
     if signalled:
         print(f"papf-companion: stopped by {signal.Signals(signalled[0]).name}; "
               f"{status.goals_reached}/{status.goals_total} goals reached", file=sys.stderr)
@@ -101,16 +138,17 @@ async def _run(service: Any, exit_when_done: bool) -> int:
 
 
 def _progress_printer() -> Any:
-    """A line per few vehicle seconds on stderr: where, what mode, what the planner says."""
-    last = [-1e9]
+    """Lines on stderr (operator/console.py): every few vehicle seconds while linked, "no
+    link" while not, at once on a change; the wall clock is read here, at the edge."""
+    import time
+
+    from papf_companion.operator.console import ConsoleLine
+
+    console = ConsoleLine()
 
     def show(st: Any) -> None:
-        if st.t_s - last[0] < 5.0:
-            return
-        last[0] = st.t_s
-        print(f"t={st.t_s:7.1f}s mode={st.mode or '?':<8} "
-              f"{'GUIDING' if st.engaged else 'idle   '} goal {st.goals_reached}/"
-              f"{st.goals_total} pos=({st.x_m:7.1f},{st.y_m:7.1f}) v={st.speed_mps:4.2f} "
-              f"contacts={st.contacts} {st.failsafe}", file=sys.stderr, flush=True)
+        line = console.update(st, time.monotonic())
+        if line is not None:
+            print(line, file=sys.stderr, flush=True)
 
     return show

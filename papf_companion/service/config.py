@@ -26,6 +26,9 @@ COMMAND_KINDS = ("attitude", "velocity")
 """`attitude`: SET_ATTITUDE_TARGET (heading quaternion + thrust = speed / WP_SPEED);
 `velocity`: SET_POSITION_TARGET_GLOBAL_INT velocity + yaw."""
 ENGAGEMENTS = ("wait", "takeover")
+GUIDANCE_MODES = ("steer", "shadow")
+"""steer: the service commands the vehicle; shadow: it plans, logs and tells the operator, but
+never sends a target, a mode change or an arm command (first sea trials)."""
 HOLD_CHOICES = ("hold", "none")
 GOAL_SOURCES = ("config", "mission")
 LIMIT_M = 1e6
@@ -80,6 +83,8 @@ class TelemetryConfig:
 
 @dataclass(frozen=True)
 class GuidanceConfig:
+    mode: str = "steer"
+    """One of GUIDANCE_MODES (`run --shadow` sets shadow)."""
     rate_hz: float = 5.0
     command: str = "attitude"
     engagement: str = "wait"
@@ -264,6 +269,7 @@ def _guidance(sec: Section | None) -> GuidanceConfig:
         return GuidanceConfig()
     d = GuidanceConfig()
     out = GuidanceConfig(
+        mode=sec.text("mode", d.mode, GUIDANCE_MODES),
         rate_hz=sec.number("rate_hz", d.rate_hz, min_value=1.0, max_value=20.0),
         command=sec.text("command", d.command, COMMAND_KINDS),
         engagement=sec.text("engagement", d.engagement, ENGAGEMENTS),
@@ -283,6 +289,9 @@ def _guidance(sec: Section | None) -> GuidanceConfig:
                        min_value=1.0, max_value=180.0)
         ),
     )
+    if out.mode == "shadow" and out.engagement == "takeover":
+        sec.fail("engagement", "takeover changes the mode and arms, which shadow mode never does",
+                 "use engagement: wait with mode: shadow (or mode: steer to take over)")
     if out.arm_retry_max_s < out.arm_retry_s:
         sec.fail("arm_retry_max_s", f"{out.arm_retry_max_s:g} s is shorter than arm_retry_s "
                  f"{out.arm_retry_s:g} s", "make the longest back-off at least the first")
