@@ -35,8 +35,10 @@ ENCOUNTER_WORDS: Final = {
     "overtaken": "overtaken",
     "safe": "no risk",
 }
-SIDE_WORDS: Final = {"port": "port", "starboard": "stbd", "astern": "astern", "ahead": "ahead",
+SIDE_WORDS: Final = {"port": "stbd", "starboard": "port", "astern": "astern", "ahead": "ahead",
                      "none": "stand on"}
+"""PassSide value -> the way the service alters, which is what the operator watches for: a
+contact passed down our port side (PORT, as in a head-on) means altering to starboard."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,8 +70,9 @@ class Yielded:
 
 @dataclass(frozen=True, slots=True)
 class AvoidStart:
-    """An encounter became active: ``encounter`` a Situation value, ``side`` a PassSide value,
-    ``cpa_m`` the predicted closest approach without action."""
+    """An encounter became active: ``encounter`` a Situation value, ``side`` a PassSide value
+    (the text names the way the service alters, SIDE_WORDS), ``cpa_m`` the predicted closest
+    approach."""
 
     mmsi: int
     encounter: str

@@ -9,8 +9,8 @@ from papf_companion.operator.intent import IntentComposer, RateRules, describe
 
 EVERY_EVENT = [
     it.Engaged(1, 3), it.Yielded("MANUAL", "operator"),
-    it.AvoidStart(235000001, "head_on", "starboard", 42.4), it.SideChange(235000001, "starboard",
-                                                                          "port"),
+    it.AvoidStart(235000001, "head_on", "port", 42.4), it.SideChange(235000001, "port",
+                                                                     "starboard"),
     it.AvoidEnd(235000001, 38.0), it.AvoidEnd(235000001),
     it.FailsafeEnter("position estimate stale for 1.2 s"), it.FailsafeClear("position back"),
     it.GoalReached(2, 3), it.GoalReached(3, 3), it.Behind("targets 1.4 s apart"),
@@ -19,7 +19,7 @@ EVERY_EVENT = [
 
 
 def test_the_issue_example_reads_as_written() -> None:
-    line = describe(it.AvoidStart(235000001, "head_on", "starboard", 42.4))
+    line = describe(it.AvoidStart(235000001, "head_on", "port", 42.4))  # passed port to port
     assert line.text == "Avoid 235000001 head-on: stbd, CPA 42m"
     assert line.severity == it.NOTICE
 
@@ -47,7 +47,7 @@ def test_long_reasons_are_cut_to_fit() -> None:
 
 def test_other_texts() -> None:
     assert describe(it.Engaged(1, 3)).text == "Engaged: GUIDED, goal 1/3"
-    assert describe(it.SideChange(7, "starboard", "port")).text == "Avoid 7: now port (was stbd)"
+    assert describe(it.SideChange(7, "port", "starboard")).text == "Avoid 7: now port (was stbd)"
     assert describe(it.GoalReached(3, 3)).text == "Goal 3/3 reached, all done"
     assert describe(it.MissionChanged(1)).text == "Mission reloaded: 1 goal"
     assert describe(it.AvoidStart(9, "crossing_give_way", "astern", float("nan"))).text == \
@@ -67,7 +67,7 @@ def test_at_most_max_lines_per_window_then_one_summary() -> None:
     c = IntentComposer(RateRules(max_lines=5, window_s=10.0))
     sent = []
     for i in range(12):  # a burst: 12 distinct lines in 1.2 s
-        sent += c.compose(it.AvoidStart(235000000 + i, "head_on", "starboard", 40.0), i * 0.1)
+        sent += c.compose(it.AvoidStart(235000000 + i, "head_on", "port", 40.0), i * 0.1)
     assert len(sent) == 5
     assert c.suppressed == 7
     assert c.poll(5.0) == []  # still no room inside the window
@@ -84,7 +84,7 @@ def test_at_most_max_lines_per_window_then_one_summary() -> None:
 def test_failsafe_passes_the_rate_limit() -> None:
     c = IntentComposer(RateRules(max_lines=3, window_s=10.0))
     for i in range(3):
-        c.compose(it.AvoidStart(i, "head_on", "starboard", 40.0), 0.0)
+        c.compose(it.AvoidStart(i, "head_on", "port", 40.0), 0.0)
     out = c.compose(it.FailsafeEnter("link lost"), 0.5)
     assert [line.text for line in out] == ["Failsafe: link lost"]
     assert out[0].severity == it.CRITICAL
