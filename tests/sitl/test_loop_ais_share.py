@@ -6,7 +6,9 @@ client gets part of the stream (sitl_boat/autopilot/ais.py does the same). Here 
 joins the lockstep and asks for AIS_VESSEL at the service's own rate for the whole voyage of
 three_vessels.yaml. The verdict: both clients got part of every vessel's reports, neither got
 all of them, and the voyage still passes by truth (goals in order, no collision, limits kept),
-with every vessel tracked and classified as when the service has the stream to itself.
+with every vessel tracked and classified as when the service has the stream to itself. Which
+link gets which report depends on the phase of the two AIS streams, so the ground station asks
+before the clock starts: the split is then the same in every run.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from sitl.limits import (
     SPEEDUP,
@@ -25,8 +28,7 @@ from sitl.limits import (
     assert_safe,
     scenario_goals,
 )
-from support.loop import SCENARIOS, gcs, run_loop, tlog_messages
-from support.mavclient import join_lockstep, wait_for
+from support.loop import SCENARIOS, run_loop, tlog_messages
 
 pytestmark = pytest.mark.sitl
 
@@ -37,29 +39,41 @@ AIS_RATE_HZ = 5.0
 MAX_WALL_S = 120.0
 
 
-def ground_station_taking_ais(sitl: Any, service: Any) -> dict[str, Any]:
-    # join only once the service is on the link (its heartbeat, forwarded by the simulator,
-    # shows it), so the ground station cannot run the clock through the boot alone
-    m = gcs(sitl.port, lockstep=False)
-    wait_for(m, lambda hb: hb.get_srcComponent() == 191, "HEARTBEAT", MAX_WALL_S)
-    join_lockstep(m)  # from here the simulation waits for it as for the service
-    m.mav.command_long_send(1, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, 301,
-                            1e6 / AIS_RATE_HZ, 0, 0, 0, 0, 0)
-    got: Counter[int] = Counter()
-    end = time.monotonic() + MAX_WALL_S
-    try:
-        while service.poll() is None and time.monotonic() < end:
-            msg = m.recv_match(blocking=True, timeout=0.2)
-            if msg is not None and msg.get_type() == "AIS_VESSEL":
-                got[int(msg.MMSI)] += 1
-    finally:
-        m.close()
-    return {"gcs_ais": got}
+class GroundStation:
+    """Connected before the service, and never joined to the lockstep: it asks for AIS_VESSEL
+    before the clock starts (so its stream's phase is the same in every run) and then only
+    reads, so the voyage runs at the service's pace however slowly this test reads."""
+
+    def __init__(self) -> None:
+        self.m: Any = None
+        self.ais: Counter[int] = Counter()
+
+    def connect(self, sitl: Any) -> None:
+        # no heartbeat to wait for: nothing boots before the clock starts
+        self.m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{sitl.port}", source_system=255,
+                                            source_component=190, autoreconnect=False)
+        self.m.mav.command_long_send(1, 1, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, 301,
+                                     1e6 / AIS_RATE_HZ, 0, 0, 0, 0, 0)
+
+    def read(self, sitl: Any, service: Any) -> dict[str, Any]:
+        end = time.monotonic() + MAX_WALL_S  # a hang guard, never the verdict
+        try:
+            while service.poll() is None and time.monotonic() < end:
+                msg = self.m.recv_match(blocking=True, timeout=0.2)
+                if msg is not None and msg.get_type() == "AIS_VESSEL":
+                    self.ais[int(msg.MMSI)] += 1
+        finally:
+            self.m.close()
+        return {"gcs_ais": self.ais}
 
 
 def test_service_keeps_track_of_every_vessel_with_its_share_of_ais(tmp_path: Path) -> None:
+    station = GroundStation()
+    # the clock waits for the service to join however long it takes to start (the default
+    # budget would let the ground station, connected first, start it alone)
     result = run_loop(tmp_path, SCENARIO, speedup=SPEEDUP, max_wall_s=MAX_WALL_S,
-                      during=ground_station_taking_ais)
+                      before=station.connect, during=station.read,
+                      sitl_args=("--lockstep-timeout-s", "60"))
     assert result.service_rc == 0, result.service_stderr
     gcs_ais: Counter[int] = result.extra["gcs_ais"]
     service_ais = Counter(int(m.MMSI) for m in tlog_messages(result.out / "companion.tlog")
