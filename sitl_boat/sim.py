@@ -25,11 +25,13 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl_boat.autopilot import Autopilot, MavCodec, Outgoing
+from sitl_boat.autopilot.core import COMPID, SYSID
 from sitl_boat.autopilot.estimate import DEFAULT_EKF_SETTLE_S
 from sitl_boat.autopilot.params import ParamSpec, ParamType
 from sitl_boat.clock import FrameClock
 from sitl_boat.link import Endpoint, LinkHub, TcpLink
 from sitl_boat.lockstep import DEFAULT_TIMEOUT_S, Lockstep
+from sitl_boat.routing import Router
 from sitl_boat.scenario import Scenario
 from sitl_boat.signing import VehicleSigning
 from sitl_boat.tlog import TlogWriter
@@ -201,6 +203,8 @@ class Simulation:
 
             self.nmea_out = NmeaAisOut(options.nmea_out)
             self.stepper.on_ais = self.nmea_out.send
+        self.router = Router(SYSID, COMPID)
+        """Forwards what one client sends to the others, as ArduPilot's MAVLink routing."""
         self._stop = False
         self._started = False
         self._encode_warned: set[str] = set()
@@ -359,7 +363,15 @@ class Simulation:
                             ls.join(event.link)
                         else:
                             ls.answer(event.link, int(msg.ts1), time.monotonic())
-                    ap.receive(event.link, msg, now)
+                    decision = self.router.decide(event.link, msg, self.hub.links)
+                    if decision.forward:
+                        raw = bytes(msg.get_msgbuf())
+                        for other in decision.forward:
+                            self.hub.send(other, raw)
+                    if decision.local:
+                        ap.receive(event.link, msg, now, for_us=True)
+                    else:
+                        ap.count_not_for_us()
                 bad = link.codec.bad_frames + link.codec.parse_errors - before
                 if bad:
                     ap.count_malformed(bad)
@@ -371,6 +383,7 @@ class Simulation:
             elif event.kind == "close":
                 self.signing.detach(event.link)
                 ap.remove_link(event.link)
+                self.router.drop_link(event.link)
                 if ls is not None:
                     ls.leave(event.link)
         self._flush()
