@@ -242,7 +242,7 @@ def record(scenario_path: Path, max_sim_s: float, work: Path, lockstep: bool
             replies = pack(ap.take_outgoing(), now)
             sim_cpu += time.process_time() - c0
             deliver(t, replies)
-    svc._close_logs()
+    svc.close_logs()
     return {"stream": Stream(records, lockstep), "sim_s": sim.world.time_s,
             "sim_cpu_s": sim_cpu, "finished": svc.status.finished,
             "goals_reached": svc.status.goals_reached, "cycles": svc.status.cycles}
@@ -312,7 +312,7 @@ def replay(stream: Stream, scenario: Path, work: Path, profile: Path | None = No
     finally:
         planner.restore()
         picture.restore()
-        svc._close_logs()
+        svc.close_logs()
     if profiler is not None and profile is not None:
         profiler.dump_stats(str(profile))
     cycles = svc.status.cycles

@@ -19,7 +19,7 @@ from sitl_boat.autopilot.modes import Mode
 from sitl_boat.autopilot.streams import REQUESTABLE, SCHEDULABLE
 
 if TYPE_CHECKING:
-    from sitl_boat.autopilot.core import Autopilot
+    from sitl_boat.autopilot.state import AutopilotSurface as Autopilot
 
 # MAV_RESULT
 ACCEPTED = 0

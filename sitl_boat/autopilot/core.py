@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -47,6 +46,7 @@ from sitl_boat.autopilot.params import (
     ParamStore,
     autopilot_param_specs,
 )
+from sitl_boat.autopilot.state import Counters, LinkState, Nav, Outgoing
 from sitl_boat.autopilot.streams import (
     AIS_VESSEL,
     DATA_STREAM_GROUPS,
@@ -93,56 +93,6 @@ fail."""
 
 BUILD_ERRORS = (ValueError, TypeError, OverflowError, ArithmeticError, AttributeError)
 """What a telemetry builder can raise on a nonsense state value (e.g. round(nan))."""
-
-
-@dataclass(slots=True)
-class Outgoing:
-    """A message to send on one link (``link``) or on every link (``link is None``)."""
-
-    link: int | None
-    msg: Any
-
-
-@dataclass(slots=True)
-class LinkState:
-    """What the autopilot keeps per link (MAVLink channel)."""
-
-    channel: int
-    streams: LinkStreams
-
-
-@dataclass(slots=True)
-class Counters:
-    """Input statistics: nothing malformed or unexpected is ever fatal, only counted."""
-
-    received: int = 0
-    malformed: int = 0
-    unknown: int = 0
-    not_for_us: int = 0
-    ignored: int = 0
-    dropped_guided: int = 0
-    encode_failed: int = 0
-    """Outgoing messages dropped because a field did not fit its wire type (the link layer
-    counts them here, by name in each codec's ``encode_failed``)."""
-    build_failed: int = 0
-    """Telemetry messages that could not be built from the current state and were skipped."""
-
-
-@dataclass(slots=True)
-class Nav:
-    """The navigation demand of the current mode (local ENU metres)."""
-
-    submode: str = "stop"
-    """stop | loiter | wp | heading | turn_rate"""
-    dest: tuple[float, float] | None = None
-    origin: tuple[float, float] | None = None
-    speed_mps: float = 0.0
-    heading_rad: float = 0.0
-    turn_rate_radps: float = 0.0
-    target_time_s: float = 0.0
-    notify_reached: bool = False
-    held_heading_rad: float = 0.0
-    last: NavOutput | None = None
 
 
 class Autopilot:

@@ -41,7 +41,7 @@ from sitl_boat.autopilot.streams import (
 )
 
 if TYPE_CHECKING:
-    from sitl_boat.autopilot.core import Autopilot
+    from sitl_boat.autopilot.state import AutopilotSurface as Autopilot
 
 __all__ = ["AIS_VESSEL", "build"]
 

@@ -77,7 +77,7 @@ logs: {{tlog: false, events: false}}
     wall = Wall()
     svc = CompanionService(load_service_config(cfg_path), wall=wall)
     sent: list[Any] = []
-    svc._send = sent.append  # type: ignore[method-assign]
+    svc.send = sent.append  # type: ignore[method-assign]
     svc.transport = SimpleNamespace(send=lambda data: None, peer="test")  # type: ignore[assignment]
     return svc, sent, wall
 
@@ -168,8 +168,8 @@ def test_nan_and_zero_positions_are_rejected_and_not_steered_on(service) -> None
         svc.on_message(position(1.0 + 0.2 * i, 0.0, lat_e7=0))
         svc.tick()
     assert targets(sent) == []
-    assert any(k.startswith("GLOBAL_POSITION_INT.") for k in svc._rejected_counts)
-    assert any(k.startswith("ATTITUDE.") for k in svc._rejected_counts)
+    assert any(k.startswith("GLOBAL_POSITION_INT.") for k in svc.core.sensing.rejected_counts)
+    assert any(k.startswith("ATTITUDE.") for k in svc.core.sensing.rejected_counts)
 
 
 def test_link_loss_stops_steering(service) -> None:
@@ -341,7 +341,7 @@ def test_a_vehicle_without_guid_timeout_is_asked_once_and_rovers_3_s_assumed(
     assert [e for e in events.of("warning") if "GUID_TIMEOUT" in e["text"]] == []
     (chosen,) = events.of("guid_timeout")
     assert chosen["timeout_s"] == 3.0 and "no GUID_TIMEOUT parameter" in chosen["source"]
-    assert svc._guid_timeout_s() == 3.0
+    assert svc.core.params.guid_timeout_s() == 3.0
     assert len(targets(sent)) > 40  # and it steers as usual
 
 
@@ -355,5 +355,5 @@ def test_a_guid_timeout_parameter_is_used_where_the_vehicle_has_one(tmp_path: Pa
         svc.tick()
     (chosen,) = events.of("guid_timeout")
     assert chosen == {"t_s": chosen["t_s"], "timeout_s": 4.5, "source": "GUID_TIMEOUT parameter"}
-    assert svc._guid_timeout_s() == 4.5
+    assert svc.core.params.guid_timeout_s() == 4.5
     assert events.of("warning") == []

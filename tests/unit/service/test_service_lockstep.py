@@ -84,7 +84,7 @@ logs: {{tlog: false, events: false}}
     wall = Wall()
     svc = CompanionService(load_service_config(cfg_path), wall=wall)
     sent: list[Any] = []
-    svc._send = sent.append  # type: ignore[method-assign]
+    svc.send = sent.append  # type: ignore[method-assign]
     svc.transport = SimpleNamespace(send=lambda data: None, peer="test")  # type: ignore[assignment]
     events = Events()
     svc.events = events  # type: ignore[assignment]
@@ -169,7 +169,7 @@ def test_leaving_the_service_answers_until_the_linger_is_over(lockstep: Harness)
     svc.on_message(timesync(0, 10_000_000_000))
     now = svc.now_s()
     svc.finish(now, "goals done")
-    assert svc._done.is_set()
+    assert svc.done.is_set()
     assert events.of("stopping") and events.of("stopping")[0]["reason"] == "goals done"
     release = now + EXIT_LINGER_S
     for t in (now + 0.5, release - 0.02):
@@ -241,7 +241,7 @@ def test_joining_on_connect_only_in_lockstep(tmp_path: Path, monkeypatch: pytest
         return FakeTransport(stop)
 
     monkeypatch.setattr(app_module, "connect_with_retry", connect)
-    asyncio.run(asyncio.wait_for(svc._io_loop(stop), 5.0))
+    asyncio.run(asyncio.wait_for(svc.io_loop(stop), 5.0))
     requests = [m for m in answers(sent) if m.tc1 == 0]
     if joins:
         assert sent and sent[0].get_type() == "TIMESYNC" and sent[0].tc1 == 0
@@ -263,7 +263,7 @@ def test_the_timer_ticks_in_lockstep_only_when_the_link_is_silent(
 
     async def run_for(seconds: float) -> None:
         stop = asyncio.Event()
-        task = asyncio.create_task(svc._timer_loop(stop))
+        task = asyncio.create_task(svc.timer_loop(stop))
         await asyncio.sleep(seconds)
         stop.set()
         await asyncio.wait_for(task, 1.0)
@@ -284,7 +284,7 @@ def test_lockstep_shutdown_waits_for_the_release_in_vehicle_time(lockstep: Harne
     svc.on_message(timesync(0, 20_000_000_000))
 
     async def scenario() -> list[float]:
-        task = asyncio.create_task(svc._shutdown())
+        task = asyncio.create_task(svc.shutdown())
         answered_at: list[float] = []
         t = 20.0
         for _ in range(60):
@@ -404,7 +404,7 @@ def test_shutdown_logs_the_keepup_summary_before_stop(realtime: Harness) -> None
     start(svc)
     t = steer(svc, wall, sent)
     feed(svc, wall, t + 0.2, 4.0, mode=HOLD)  # the operator took over: nothing to wait for
-    asyncio.run(asyncio.wait_for(svc._shutdown(), 5.0))
+    asyncio.run(asyncio.wait_for(svc.shutdown(), 5.0))
     kinds = events.kinds()
     assert kinds[-2:] == ["keepup", "stop"]
     summary = events.of("keepup")[0]
@@ -451,9 +451,9 @@ def reach_the_goal(svc: CompanionService, wall: Wall, sent: list[Any]) -> None:
     start(svc)
     for i in range(40):
         feed(svc, wall, 1.0 + 0.2 * i, 0.4 * i)
-        if svc._done.is_set():
+        if svc.done.is_set():
             break
-    assert svc._done.is_set() and svc.status.finished, "the setup did not reach the goal"
+    assert svc.done.is_set() and svc.status.finished, "the setup did not reach the goal"
     assert len(hold_requests(sent)) == 1
 
 
@@ -477,7 +477,7 @@ def test_exit_when_done_waits_for_the_hold_ack_and_heartbeat_in_wall_clock_mode(
             svc.on_message(heartbeat(HOLD))
 
     virtual_sleep(monkeypatch, wall, vehicle)
-    asyncio.run(asyncio.wait_for(svc._shutdown(), 5.0))
+    asyncio.run(asyncio.wait_for(svc.shutdown(), 5.0))
     left_s = wall.t - wall0
     assert seen.get("sends_before_ack") == 2, seen  # re-sent once while unacknowledged
     assert seen["hold"] <= left_s <= seen["hold"] + 0.1, (left_s, seen)
@@ -490,7 +490,7 @@ def test_exit_wait_for_an_unanswered_hold_is_bounded_in_vehicle_time(
     reach_the_goal(svc, wall, sent)
     hold_s = svc.now_s()
     virtual_sleep(monkeypatch, wall, lambda _wall_s: None)
-    asyncio.run(asyncio.wait_for(svc._shutdown(), 5.0))
+    asyncio.run(asyncio.wait_for(svc.shutdown(), 5.0))
     c = svc.cfg.connection
     assert svc.now_s() == pytest.approx(hold_s + c.command_timeout_s * (c.command_retries + 1),
                                         abs=0.05)
@@ -509,7 +509,7 @@ def steer_lockstep(svc: CompanionService, wall: Wall, sent: list[Any]) -> float:
         svc.on_message(attitude(t))
         svc.on_message(position(t, 0.4 * i))
         svc.on_message(timesync(0, round(t * 1e9)))
-        if svc._done.is_set():
+        if svc.done.is_set():
             return t
     raise AssertionError("the setup did not reach the goal")
 

@@ -1,0 +1,127 @@
+"""What the service knows of the world: the own-ship filter and the contact tracker, fed
+decoded samples, with what they refuse counted and logged. Pure.
+
+Contacts from any source go through `contact()`: AIS_VESSEL from the autopilot today, and a
+second receiver (AIS from NMEA over UDP, say) the same way, as `AisSample`s stamped on the
+vehicle's clock, into the same tracker (tracks are keyed by MMSI, so a vessel heard on both
+is one track).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from papf_companion.estimation.contacts import ContactParams, ContactTracker
+from papf_companion.estimation.cpa import cpa_tcpa
+from papf_companion.estimation.ownship import (
+    OwnShipEstimate,
+    OwnShipFilter,
+    OwnShipFilterParams,
+)
+from papf_companion.estimation.samples import (
+    AisSample,
+    GpsQuality,
+    HeadingSample,
+    PositionSample,
+    Rejected,
+    UpdateResult,
+)
+from papf_companion.geodesy import LocalFrame
+from papf_companion.guidance.outputs import Outbox
+from papf_companion.planning.moving import MovingContact
+
+
+class Sensing:
+    def __init__(self, filter_params: dict[str, float], tracking_params: dict[str, float],
+                 out: Outbox) -> None:
+        self._filter_params = filter_params
+        self._tracking_params = tracking_params
+        self.out = out
+        self.frame: LocalFrame | None = None
+        self.filter: OwnShipFilter | None = None
+        self.tracker: ContactTracker | None = None
+        self.rejected_counts: dict[str, int] = {}
+        """Refused samples by `message.field` (what the `rejected` events count)."""
+
+    def start(self, frame: LocalFrame) -> None:
+        """Filters for this frame, from nothing (first origin, or a vehicle reboot)."""
+        self.frame = frame
+        self.filter = OwnShipFilter(frame, OwnShipFilterParams(**self._filter_params))
+        self.tracker = ContactTracker(ContactParams(**self._tracking_params), frame)
+
+    # --- own ship -------------------------------------------------------------------------
+    def position(self, sample: PositionSample, t_s: float, source: str, now_s: float) -> None:
+        assert self.filter is not None
+        self._result(source, self.filter.update_position(sample, t_s), now_s)
+
+    def quality(self, quality: GpsQuality, t_s: float) -> None:
+        if self.filter is not None:
+            self.filter.update_quality(quality, t_s)
+
+    def heading(self, sample: HeadingSample, t_s: float, source: str, now_s: float) -> None:
+        if self.filter is not None:
+            self._result(source, self.filter.update_heading(sample, t_s), now_s)
+
+    def estimate(self, now_s: float) -> OwnShipEstimate | None:
+        return self.filter.estimate(now_s) if self.filter is not None else None
+
+    # --- contacts -------------------------------------------------------------------------
+    def contact(self, sample: AisSample, t_s: float, source: str, now_s: float) -> None:
+        """One contact report measured at `t_s` (vehicle time) from `source` (the name the
+        logs give it, e.g. "AIS_VESSEL")."""
+        if self.tracker is None:
+            return
+        result = self.tracker.update(sample, t_s)
+        self._result(source, result, now_s, mmsi=sample.mmsi)
+        if result.accepted:
+            self._log_contact(sample, t_s, now_s)
+
+    def contacts(self, now_s: float) -> list[MovingContact]:
+        """The tracked contacts predicted to `now_s`, as the planner takes them."""
+        if self.tracker is None:
+            return []
+        return [MovingContact(str(t.mmsi), t.x_m, t.y_m, t.vx_mps, t.vy_mps, t.length_m,
+                              t.beam_m, t.heading_enu_rad) for t in self.tracker.tracks(now_s)]
+
+    def expire(self, now_s: float) -> None:
+        if self.tracker is not None:
+            for mmsi in self.tracker.expire(now_s):
+                self.out.log(now_s, "contact_lost", mmsi=mmsi)
+
+    def _log_contact(self, sample: AisSample, t_s: float, now_s: float) -> None:
+        """One `contact` event per accepted report: the report's own lat/lon, the track's
+        velocity, and CPA/TCPA against the own-ship estimate."""
+        assert self.tracker is not None
+        track = self.tracker.track(sample.mmsi, t_s)
+        if track is None:
+            return
+        est = self.estimate(t_s)
+        cpa = tcpa = None
+        if est is not None:
+            cpa, tcpa = cpa_tcpa((est.x_m, est.y_m), (est.vx_mps, est.vy_mps),
+                                 (track.x_m, track.y_m), (track.vx_mps, track.vy_mps))
+        self.out.log(now_s, "contact", mmsi=sample.mmsi, name=track.name,
+                     lat_deg=round(sample.lat_deg, 8), lon_deg=round(sample.lon_deg, 8),
+                     x_m=round(track.x_m, 2), y_m=round(track.y_m, 2),
+                     speed_mps=round(track.speed_mps, 3),
+                     course_deg=round(math.degrees(track.course_enu_rad), 2),
+                     length_m=track.length_m, beam_m=track.beam_m,
+                     cpa_m=None if cpa is None else round(cpa, 2),
+                     tcpa_s=None if tcpa is None else round(tcpa, 2))
+
+    # --- what was refused -----------------------------------------------------------------
+    def _result(self, source: str, result: UpdateResult, now_s: float, **extra: Any) -> None:
+        """Log what a filter refused (gated jumps, resets); stand-by sources are not news."""
+        if result.reset:
+            self.out.log(now_s, "filter_reset", message=source, reason=result.reason, **extra)
+        elif not result.accepted and not result.ignored:
+            self.reject(source, Rejected("innovation", None, result.reason), now_s)
+
+    def reject(self, source: str, rej: Rejected, now_s: float) -> None:
+        counts = self.rejected_counts
+        key = f"{source}.{rej.field}"
+        counts[key] = counts.get(key, 0) + 1
+        if counts[key] in (1, 10, 100, 1000) or counts[key] % 10000 == 0:
+            self.out.log(now_s, "rejected", message=source, field=rej.field,
+                         value=repr(rej.value), reason=rej.reason, count=counts[key])
