@@ -31,7 +31,7 @@ from typing import Any
 
 import yaml
 
-from papf_companion.demo import DEFAULT_CONFIG, DEFAULT_SCENARIO, read_truth, service_config_for
+from papf_companion.demo.run import DEFAULT_CONFIG, DEFAULT_SCENARIO, read_truth, service_config_for
 
 BIN = Path(sys.executable).parent
 

@@ -18,8 +18,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     import numpy as np
 
     from papf_companion.config.scenario import load_planner_scenario
-    from papf_companion.kinematic import aggregate_metrics, run_kinematic
-    from papf_companion.plots import plot_runs
+    from papf_companion.reproduction.figures import plot_runs
+    from papf_companion.reproduction.kinematic import aggregate_metrics, run_kinematic
 
     scenario = load_planner_scenario(args.scenario)
     params = scenario.params.with_variant(args.variant) if args.variant else scenario.params
@@ -73,7 +73,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from papf_companion.reproduce import reproduce, sensitivity, sensitivity_markdown
+    from papf_companion.reproduction.experiments import reproduce, sensitivity, sensitivity_markdown
 
     out = Path(args.out)
     results = reproduce(out)
@@ -107,8 +107,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="also sweep the predictive range d_prd and write sensitivity.json/.md",
     )
     r.set_defaults(func=_cmd_reproduce)
-    from papf_companion import demo
     from papf_companion.analysis import command as analysis_command
+    from papf_companion.demo import run as demo
     from papf_companion.service import command as service_command
 
     service_command.register(sub)

@@ -51,6 +51,12 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_replayed_tlog_makes_the_same_decisions(recorded: Path, tmp_path: Path) -> None:
+    assert replay_and_compare(recorded, tmp_path) > 100
+
+
+def replay_and_compare(recorded: Path, tmp_path: Path) -> int:
+    """Replay `recorded`/companion.tlog through a fresh service; returns the targets sent
+    (the same number as the live run's, each after the same vehicle message)."""
     cfg = load_service_config(recorded / "service.yaml")
     ours = (cfg.connection.source_system, cfg.connection.source_component)
     log = tlog_messages(recorded / "companion.tlog")
@@ -83,9 +89,13 @@ def test_replayed_tlog_makes_the_same_decisions(recorded: Path, tmp_path: Path) 
         svc.on_bytes(msg.get_msgbuf())
         sent = [m for chunk in sink.data for m in parse.feed(chunk)]
         replay_targets += sum(m.get_type() in TARGET_TYPES for m in sent)
-        assert decisions(sent) == decisions(live_sent), (
-            f"after vehicle message {i} ({msg.get_type()}) the replay sent "
-            f"{[m.get_type() for m in sent]}, the live run {[m.get_type() for m in live_sent]}")
+        got, want = decisions(sent), decisions(live_sent)
+        if got != want:
+            first = next((g, w) for g, w in zip(got + [{}] * len(want), want + [{}] * len(got),
+                                                 strict=False) if g != w)
+            raise AssertionError(f"after vehicle message {i} ({msg.get_type()}) the replay "
+                                 f"sent {first[0]}, the live run {first[1]}")
     svc.close_logs()
     assert replay_targets == live_targets
     assert svc.status.finished and svc.done.is_set()
+    return replay_targets

@@ -21,7 +21,7 @@ from typing import Any
 import yaml
 from pymavlink import mavutil
 
-from papf_companion.demo import DEFAULT_CONFIG, pacing_args, read_truth, service_config_for
+from papf_companion.demo.run import DEFAULT_CONFIG, pacing_args, read_truth, service_config_for
 from support.mavclient import join_lockstep
 from support.processes import BIN, SitlProcess, start_sitl, stop
 

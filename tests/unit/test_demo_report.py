@@ -19,8 +19,8 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from shapely.geometry import Polygon, box
 
-from papf_companion.demo_plot import track_figure
-from papf_companion.demo_summary import (
+from papf_companion.demo.plot import track_figure
+from papf_companion.demo.summary import (
     Geometry,
     VesselHull,
     guided_timeouts_from_tlog,

@@ -17,7 +17,6 @@ import pytest
 import shapely
 from shapely import affinity
 
-from papf_companion.kinematic import run_kinematic
 from papf_companion.planning import (
     Goal,
     ObstacleSet,
@@ -36,7 +35,8 @@ from papf_companion.planning.moving import (
     MovingParams,
     moving_obstacles,
 )
-from papf_companion.reproduce import load_experiments
+from papf_companion.reproduction.experiments import load_experiments
+from papf_companion.reproduction.kinematic import run_kinematic
 
 L_M, B_M = 12.0, 4.0
 PARAMS = PlannerParams()

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 import shapely
 
-from papf_companion.kinematic import run_kinematic
 from papf_companion.planning import (
     Goal,
     ObstacleSet,
@@ -19,6 +18,7 @@ from papf_companion.planning import (
     circle_polygon,
     plan,
 )
+from papf_companion.reproduction.kinematic import run_kinematic
 
 ISLAND = ObstacleSet([circle_polygon(100.0, 0.0, 20.0)], ["island"])
 NONE = ObstacleSet([])

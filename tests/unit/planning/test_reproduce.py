@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from papf_companion.planning import PlannerParams
-from papf_companion.reproduce import reproduce
+from papf_companion.reproduction.experiments import reproduce
 
 METRIC_KEYS = {
     "reached",
@@ -101,7 +101,7 @@ def test_crescent_traps_tapf_and_papf_escapes(results: dict) -> None:
 
 def test_papf_leaves_the_crescent_to_starboard(results: dict) -> None:
     """On the symmetry axis a zero deviation counts as >= 0: PAPF passes the southern horn."""
-    from papf_companion.reproduce import load_experiments, run_variant
+    from papf_companion.reproduction.experiments import load_experiments, run_variant
 
     run = run_variant(load_experiments().crescent, "papf")
     assert run.metrics.reached
@@ -147,7 +147,7 @@ def test_cli_bad_scenario_exits_2_with_one_line(tmp_path: Path) -> None:
 def test_sensitivity_rows_match_the_doc() -> None:
     """docs/reproduction.md: the crescent is escaped from d_prd = 60 m; below 50 m PAPF also
     misses the centre reachability goal."""
-    from papf_companion.reproduce import sensitivity
+    from papf_companion.reproduction.experiments import sensitivity
 
     rows = {r["d_prd_m"]: r for r in sensitivity()}
     for d_prd, row in rows.items():

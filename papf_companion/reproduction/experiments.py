@@ -8,11 +8,11 @@ from pathlib import Path
 from typing import Any
 
 from papf_companion.config.scenario import PlannerScenario, load_planner_scenario
-from papf_companion.kinematic import Run, run_kinematic
 from papf_companion.planning import Variant
-from papf_companion.plots import plot_runs
+from papf_companion.reproduction.figures import plot_runs
+from papf_companion.reproduction.kinematic import Run, run_kinematic
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "config" / "scenarios"
+SCENARIO_DIR = Path(__file__).resolve().parents[2] / "config" / "scenarios"
 
 # The paper's Table 1 (pixels and steps; its angles are per step).
 PAPER_TABLE1 = {

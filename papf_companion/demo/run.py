@@ -26,7 +26,7 @@ import yaml
 
 from papf_companion.config.errors import ConfigError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_SCENARIO = ROOT / "config" / "sim" / "islands_traffic.yaml"
 DEFAULT_CONFIG = ROOT / "config" / "service.yaml"
 
@@ -163,11 +163,11 @@ def demo_command(args: argparse.Namespace) -> int:
         stop_simulator(proc)
     wall_s = time.monotonic() - wall0
     states, truth = read_truth(out / "truth.jsonl")
-    from papf_companion.demo_summary import build_summary
+    from papf_companion.demo.summary import build_summary
 
     summary = build_summary(status, truth, states, args, wall_s, cfg, out)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    from papf_companion.demo_plot import plot_track
+    from papf_companion.demo.plot import plot_track
 
     plot_track(out / "track.png", args.scenario, states, cfg, summary)
     ok = summary["goals_reached"] == summary["goals_total"] and summary["collisions"] == 0

@@ -27,8 +27,8 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from shapely.geometry import LineString, Point, Polygon
 
-from papf_companion.demo_summary import hull, position_at
-from papf_companion.plot_labels import LabelPlacer
+from papf_companion.demo.labels import LabelPlacer
+from papf_companion.demo.summary import hull, position_at
 
 NEAR_MIN_M = 100.0
 """An obstacle or vessel within this of the own track belongs in the frame..."""

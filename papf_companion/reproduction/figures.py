@@ -12,9 +12,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 import shapely
 
-from papf_companion.kinematic import Run
 from papf_companion.planning import Goal, ObstacleSet, PlannerParams
 from papf_companion.planning.fields import repulsive_potential
+from papf_companion.reproduction.kinematic import Run
 
 
 def static_potential_grid(

@@ -1,0 +1,1 @@
+"""`papf-companion demo`: the simulator and the service end to end, its summary and figure."""

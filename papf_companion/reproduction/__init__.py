@@ -1,0 +1,1 @@
+"""The paper's reproduction: the kinematic loop, the three experiments and their figures."""
