@@ -15,7 +15,8 @@ ROOT = Path(__file__).resolve().parents[2]
 PKG = ROOT / "papf_companion"
 SANS_IO = [*sorted((PKG / "guidance").glob("*.py")),
            *(PKG / "service" / f"{name}.py" for name in
-             ("core", "sensing", "telemetry", "vehicle_params", "status", "keepup", "records"))]
+             ("core", "cycle", "goal_setup", "sensing", "telemetry", "vehicle_params",
+              "status", "keepup", "records"))]
 FORBIDDEN_IN_CORE = ("asyncio", "socket", "time", "papf_companion.mavlink.transport",
                      "papf_companion.mavlink.tlog", "papf_companion.service.eventlog",
                      "papf_companion.service.app", "papf_companion.service.clock")

@@ -1,0 +1,285 @@
+"""One guidance cycle: estimate, may we steer, what forbids it, plan, command. Pure.
+
+Run once per period by the core (GuidanceCore.cycle). The decisions are made by the typed
+pieces it is given; this module only orders them and reports what they decided:
+
+    Sensing.estimate -> input cause (SafetyLayer.check_inputs, then `cause_checks`)
+    -> EngagementPolicy.decide (ArmingWatch: is the vehicle armable) -> requests
+    -> keep-up gap cause -> Steering.step -> reached / planner cause -> Commander.steer
+
+Failsafe episodes go through `safety()`, which is where a cause becomes a HOLD request.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from papf_companion.estimation.ownship import OwnShipEstimate
+from papf_companion.guidance.arming import ArmingWatch
+from papf_companion.guidance.commanding import Commander
+from papf_companion.guidance.engagement import GUIDED, HOLD, EngagementPolicy
+from papf_companion.guidance.goals import GoalKeeper
+from papf_companion.guidance.outputs import Intent, Outbox
+from papf_companion.guidance.safety import SafetyLayer
+from papf_companion.guidance.steering import Steering
+from papf_companion.mavlink.vehicle import VehicleLink
+from papf_companion.planning import Status
+from papf_companion.service.keepup import Behind, KeepUp
+from papf_companion.service.records import plan_record
+from papf_companion.service.sensing import Sensing
+from papf_companion.service.status import ServiceStatus
+from papf_companion.service.vehicle_params import VehicleParams
+
+BEHIND_EVENTS_LOGGED = 20
+"""`behind` events logged one by one; after that every 100th (all are counted)."""
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleTime:
+    """When an input happens, on the vehicle's clock (the shell's VehicleClock).
+
+    `now_s`: vehicle time now; `newest_s`: the newest timestamp the vehicle sent (None before
+    the first; samples without their own stamp are dated by it, and the silence since it
+    ages the estimate); `lag_s`: how far the newest message's stamp lay behind the clock.
+    """
+
+    now_s: float
+    newest_s: float | None = None
+    lag_s: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class CauseContext:
+    """What a failsafe cause check sees each cycle (see GuidanceCycle.cause_checks)."""
+
+    now_s: float
+    estimate: OwnShipEstimate
+    sensing: Sensing
+    """The contact tracker is `sensing.tracker` (tracks predicted with `.tracks(now_s)`)."""
+
+
+CauseCheck = Callable[[CauseContext], str]
+"""A failsafe cause beyond the built-in ones: returns '' or the reason not to steer."""
+
+
+@dataclass
+class Pieces:
+    """The typed pieces a cycle is made of (all owned by the core)."""
+
+    link: VehicleLink
+    sensing: Sensing
+    engagement: EngagementPolicy
+    arming: ArmingWatch
+    safety: SafetyLayer
+    params: VehicleParams
+    keepup: KeepUp
+    goals: GoalKeeper
+    steering: Steering
+    commander: Commander
+
+
+class GuidanceCycle:
+    def __init__(self, p: Pieces, out: Outbox, status: ServiceStatus, *,
+                 at_last_goal_hold: bool, estimate_every_s: float,
+                 hold_confirm_s: float, on_finished: Callable[[float], None]) -> None:
+        self.p = p
+        self.out = out
+        self.status = status
+        self.at_last_goal_hold = at_last_goal_hold
+        self.estimate_every_s = estimate_every_s
+        self.hold_confirm_s = hold_confirm_s
+        self.on_finished = on_finished
+        """Called at the vehicle time the last goal is reached (the core leaves if asked)."""
+        self.cause_checks: list[CauseCheck] = []
+        """Extra failsafe causes, asked in order after the built-in input checks."""
+        self.has_steered = False
+        """We have commanded this vehicle since the operator last took it (HOLD is ours to
+        ask for only then)."""
+        self._behind_count = 0
+        self._last_estimate_log_s = -math.inf
+
+    def rebase(self, step_s: float) -> None:
+        self._last_estimate_log_s += step_s
+
+    def run(self, t: VehicleTime, link_up: bool, position_lag_s: float) -> None:
+        p, st, now = self.p, self.status, t.now_s
+        was_engaged = st.engaged
+        st.cycles += 1
+        st.t_s = now
+        st.link_up = link_up
+        st.mode = p.link.mode_name
+        st.armed = p.link.armed
+        est = p.sensing.estimate(now)
+        p.sensing.expire(now)
+        if est is not None:
+            st.x_m, st.y_m, st.speed_mps = est.x_m, est.y_m, est.speed_mps
+        sent_before = p.keepup.targets_sent
+        try:
+            self._decide_and_steer(t, est, position_lag_s)
+        finally:
+            if p.keepup.targets_sent == sent_before:
+                p.keepup.steering_stopped()
+            # Logging waits until the target has gone: it is not on the latency path.
+            self.out.flush_deferred()
+            self._log_estimate(now, est)
+            if st.engaged != was_engaged:
+                self.intent(now, "engaged" if st.engaged else "disengaged",
+                            "guiding" if st.engaged else "not guiding")
+            self.out.cycled = True
+
+    def _input_cause(self, t: VehicleTime, est: OwnShipEstimate | None) -> str:
+        """What forbids steering before planning: the built-in checks, then cause_checks."""
+        cause = self.p.safety.check_inputs(
+            self.status.link_up, est is not None and est.valid,
+            est.position_age_s if est is not None else math.inf,
+            est.reason if est is not None else "no position yet",
+            silence_s=t.now_s - t.newest_s if t.newest_s is not None else 0.0)
+        if cause or est is None:
+            return cause
+        for check in self.cause_checks:
+            cause = check(CauseContext(t.now_s, est, self.p.sensing))
+            if cause:
+                return cause
+        return ""
+
+    def _decide_and_steer(self, t: VehicleTime, est: OwnShipEstimate | None,
+                          position_lag_s: float) -> None:
+        p, st, now = self.p, self.status, t.now_s
+        cause = self._input_cause(t, est)
+        in_guided = st.mode == GUIDED
+        # HOLD is ours to ask for only while we are the ones steering this vehicle: a vehicle
+        # found in GUIDED when we start, before we ever commanded it, is left alone.
+        ours = in_guided and self.has_steered
+        goal = p.goals.current
+        wp_speed = p.params.wp_speed_mps(now)
+        ready = not cause and goal is not None and wp_speed is not None
+        vehicle_ready = (p.arming.vehicle_ready(p.link.readiness(), now)
+                         if p.engagement.taking_over else True)
+        decision = p.engagement.decide(st.mode, st.armed, now, ready,
+                                       failsafe=bool(p.safety.cause),
+                                       vehicle_ready=vehicle_ready)
+        if p.commander.target is not None:
+            if decision.request_mode:
+                p.engagement.note_request(decision.request_mode, now)
+                self.out.send_all(p.commander.request_mode(decision.request_mode, now))
+                self.out.log(now, "request", mode=decision.request_mode,
+                             reason=decision.reason)
+            if decision.request_arm:
+                self.out.send_all(p.commander.request_arm(now))
+                self.out.log(now, "request", arm=True, reason=decision.reason,
+                             attempt=decision.arm_attempt, attempts=p.engagement.retry.attempts)
+        if not decision.steer or goal is None or st.finished or wp_speed is None:
+            st.engaged = False
+            # A cause that appears while not steering is still an episode worth reporting,
+            # but a vehicle outside GUIDED is the operator's: never ask it for HOLD.
+            self.safety(now, cause if (in_guided and st.armed) else "", ours)
+            p.steering.reset_reference()
+            return
+        if not cause:
+            cause = p.keepup.gap_cause(now, p.params.guid_timeout_s())
+        if cause:
+            st.engaged = False
+            self.safety(now, cause, ours)
+            p.steering.reset_reference()
+            return
+        assert est is not None
+        self._behind(p.keepup.cycle(max(est.position_age_s, position_lag_s)), now)
+        contacts = p.sensing.contacts(now)
+        st.contacts = len(contacts)
+        step = p.steering.step(est, goal, contacts)
+        out = step.output
+        self.out.defer(now, "plan", **plan_record(out, est.x_m, est.y_m, step.encounters))
+        st.planner_status = out.status.value
+        if out.status is Status.REACHED:
+            self._goal_reached(now)
+            return
+        planner_cause = p.safety.planner_cause(out.status.value, out.reason)
+        if planner_cause:
+            st.engaged = False
+            self.safety(now, planner_cause, ours or in_guided)
+            return
+        self.safety(now, "", in_guided)
+        st.engaged = True
+        self.has_steered = True
+        self.out.send_all(p.commander.steer(out.heading_enu_rad, out.speed_mps, wp_speed, now))
+        self._behind(p.keepup.target_sent(now), now)
+
+    def _goal_reached(self, now: float) -> None:
+        queue = self.p.goals.queue
+        assert queue is not None
+        idx = queue.index
+        nxt = queue.mark_reached(now)
+        st = self.status
+        st.goals_reached = len(queue.reached_at_s)
+        st.goal_index = queue.index
+        self.p.steering.reset_memory()
+        self.out.log(now, "goal", index=idx, state="reached",
+                     next=None if nxt is None else {"x_m": nxt.x_m, "y_m": nxt.y_m})
+        self.intent(now, "goal_reached", f"goal {idx + 1} reached", value=float(idx))
+        if nxt is None:
+            st.finished = True
+            st.engaged = False
+            self.has_steered = False
+            self.out.log(now, "finished", goals_reached=st.goals_reached)
+            self.intent(now, "finished", f"all {st.goals_reached} goals reached")
+            if self.at_last_goal_hold:
+                self.request_hold(now, "last goal reached")
+            self.on_finished(now)
+
+    def safety(self, now: float, cause: str, in_guided: bool) -> None:
+        """A failsafe cause (or '' for none) this cycle: episodes logged, HOLD asked for."""
+        verdict = self.p.safety.verdict(now, cause, self.status.link_up, in_guided)
+        self.status.failsafe = verdict.cause
+        if verdict.started:
+            action = "hold" if verdict.request_hold else "stop commanding"
+            self.status.failsafe_events.append({"t_s": round(now, 3), "reason": verdict.cause,
+                                                "action": action})
+            self.out.log(now, "failsafe", state="start", reason=verdict.cause, action=action,
+                         latched=verdict.latched)
+            self.intent(now, "failsafe", f"failsafe: {verdict.cause}", severity=4)
+        elif verdict.changed:
+            self.out.log(now, "failsafe", state="update", reason=verdict.cause)
+        if verdict.cleared:
+            self.out.log(now, "failsafe", state="clear")
+            self.intent(now, "failsafe_clear", "failsafe cleared")
+        if verdict.request_hold:
+            self.request_hold(now, verdict.cause)
+
+    def request_hold(self, now: float, why: str) -> None:
+        p = self.p
+        if p.commander.target is None or not p.link.connected:
+            return
+        p.engagement.note_request(HOLD, now)
+        self.out.send_all(p.commander.request_hold(now, self.hold_confirm_s))
+        self.out.log(now, "request", mode=HOLD, reason=why)
+
+    def intent(self, now: float, kind: str, text: str, severity: int = 6,
+               value: float | None = None) -> None:
+        """Operator intent: the one place state changes become words for a person."""
+        self.out.intent(Intent(now, kind, text, severity, value))
+
+    def _behind(self, behind: Behind | None, now: float) -> None:
+        """Log a keep-up figure past its limit (the first ones, then every 100th)."""
+        if behind is None:
+            return
+        self._behind_count += 1
+        n = self._behind_count
+        if n <= BEHIND_EVENTS_LOGGED or n % 100 == 0:
+            self.out.defer(now, "behind", what=behind.what, value_s=round(behind.value_s, 3),
+                           limit_s=behind.limit_s, count=n)
+
+    def _log_estimate(self, now: float, est: OwnShipEstimate | None) -> None:
+        if est is None or now - self._last_estimate_log_s < self.estimate_every_s:
+            return
+        self._last_estimate_log_s = now
+        frame = self.p.sensing.frame
+        assert frame is not None
+        lat, lon = frame.to_geodetic(est.x_m, est.y_m)
+        self.out.log(now, "estimate", x_m=round(est.x_m, 3), y_m=round(est.y_m, 3),
+                     lat_deg=round(lat, 8), lon_deg=round(lon, 8),
+                     heading_deg=round(math.degrees(est.heading_enu_rad), 2),
+                     speed_mps=round(est.speed_mps, 3), pos_std_m=round(est.pos_std_m, 3),
+                     position_age_s=round(est.position_age_s, 3), valid=est.valid,
+                     reason=est.reason)
