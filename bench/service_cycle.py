@@ -273,6 +273,22 @@ class Stopwatch:
         setattr(self.module, self.name, self.original)
 
 
+def close_logs(svc: Any) -> None:
+    """Flush and close the service's logs (an older baseline names it `_close_logs`)."""
+    (svc.close_logs if hasattr(svc, "close_logs") else svc._close_logs)()
+
+
+def planning_caller() -> Any:
+    """The module that calls `plan` and `moving_obstacles` (the guidance core's planner step;
+    in an older baseline tree, the service module itself)."""
+    try:
+        from papf_companion.guidance import steering
+    except ImportError:
+        from papf_companion.service import app
+        return app
+    return steering
+
+
 def replay(stream: Stream, scenario: Path, work: Path, profile: Path | None = None
            ) -> dict[str, Any]:
     """Feed the stream to a fresh service; its CPU, its cycles and where the time went.
@@ -291,8 +307,9 @@ def replay(stream: Stream, scenario: Path, work: Path, profile: Path | None = No
     svc = app.CompanionService(cfg, wall=wall)
     svc.transport = Sink(keep=False)  # type: ignore[assignment]
     on_bytes, tick = svc.on_bytes, svc.tick
-    planner = Stopwatch(app, "plan")
-    picture = Stopwatch(app, "moving_obstacles")
+    steps = planning_caller()
+    planner = Stopwatch(steps, "plan")
+    picture = Stopwatch(steps, "moving_obstacles")
     profiler = cProfile.Profile() if profile is not None else None
     received = 0
     try:
@@ -312,7 +329,7 @@ def replay(stream: Stream, scenario: Path, work: Path, profile: Path | None = No
     finally:
         planner.restore()
         picture.restore()
-        svc.close_logs()
+        close_logs(svc)
     if profiler is not None and profile is not None:
         profiler.dump_stats(str(profile))
     cycles = svc.status.cycles

@@ -185,3 +185,15 @@ def test_state_changes_come_out_as_operator_intent(tmp_path) -> None:
     assert kinds[:3] == ["engaged", "failsafe", "disengaged"]
     failsafe = next(i for o in d.outputs for i in o.intents if i.kind == "failsafe")
     assert "stale" in failsafe.text and failsafe.severity == 4
+
+
+def test_the_mission_can_be_downloaded_again_on_request(tmp_path) -> None:
+    d = Driver(tmp_path)
+    d.outputs.append(d.core.request_mission(0.0))
+    assert d.sent("MISSION_REQUEST_LIST") == []  # no vehicle yet: nothing to ask
+    d.start()
+    d.outputs.append(d.core.request_mission(1.0))
+    d.outputs.append(d.core.request_mission(2.0))
+    assert len(d.sent("MISSION_REQUEST_LIST")) == 2
+    assert [f["state"] for f in d.logs("mission")] == ["downloading", "downloading"]
+    assert d.core.mission is not None and not d.core.mission.done
