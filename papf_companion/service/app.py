@@ -17,6 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from papf_companion.estimation.samples import AisSample
 from papf_companion.guidance.outputs import Intent, Outputs
 from papf_companion.mavlink import messages as mm
 from papf_companion.mavlink.codec import MavCodec
@@ -320,6 +321,16 @@ class CompanionService:
     def tick(self) -> None:
         """Timer work (heartbeat, command retries, link timeout, cycles when data stops)."""
         self._apply(self.core.tick(self._time()))
+
+    def on_contact(self, sample: AisSample, source: str, sample_t_s: float | None = None
+                   ) -> None:
+        """A contact report from a second receiver (AIS from NMEA over UDP, say), for the
+        same tracker: dated `sample_t_s` on the vehicle's clock, by default the vehicle's
+        newest timestamp (the report's own age is its `tslc_s`)."""
+        t = self._time()
+        if sample_t_s is None:
+            sample_t_s = t.newest_s if t.newest_s is not None else t.now_s
+        self._apply(self.core.on_contact(sample, sample_t_s, t, source))
 
     # --- the end --------------------------------------------------------------------------
     def finish(self, now: float, reason: str) -> None:

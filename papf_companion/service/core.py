@@ -168,7 +168,9 @@ class GuidanceCore:
 
     def on_contact(self, sample: AisSample, sample_t_s: float, t: VehicleTime,
                    source: str) -> Outputs:
-        """A contact report from a second source (already on the vehicle's clock)."""
+        """A contact report from a second source (AIS from NMEA, ...), measured at
+        `sample_t_s` on the vehicle's clock, into the same tracker as AIS_VESSEL; `source`
+        names it in the `rejected` / `filter_reset` records."""
         self.sensing.contact(sample, sample_t_s, source, t.now_s)
         return self.out.take()
 

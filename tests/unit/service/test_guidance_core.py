@@ -197,3 +197,21 @@ def test_the_mission_can_be_downloaded_again_on_request(tmp_path) -> None:
     assert len(d.sent("MISSION_REQUEST_LIST")) == 2
     assert [f["state"] for f in d.logs("mission")] == ["downloading", "downloading"]
     assert d.core.mission is not None and not d.core.mission.done
+
+
+def test_the_shell_dates_a_second_source_s_contact_on_the_vehicle_clock(tmp_path) -> None:
+    from papf_companion.service.app import CompanionService
+
+    cfg_path = tmp_path / "service.yaml"
+    cfg_path.write_text(f"origin: {{lat_deg: {LAT0}, lon_deg: {LON0}}}\n"
+                        "logs: {tlog: false, events: false}\n")
+    svc = CompanionService(load_service_config(cfg_path), wall=lambda: 1000.0)
+    svc.on_message(heartbeat())
+    svc.on_message(position(12.5, 0.0))
+    lat, lon = svc.core.frame.to_geodetic(0.0, 100.0)  # type: ignore[union-attr]
+    svc.on_contact(AisSample(mmsi=235000124, lat_deg=lat, lon_deg=lon, cog_enu_rad=0.0,
+                             speed_mps=1.0, heading_enu_rad=None, turn_rate_radps=None,
+                             length_m=10.0, beam_m=3.0, name="", callsign="", nav_status=0,
+                             tslc_s=0.0), "NMEA")
+    track = svc.core.sensing.tracker.track(235000124, 12.5)  # type: ignore[union-attr]
+    assert track is not None and track.age_s == 0.0
