@@ -85,7 +85,7 @@ def tasks_for(suite: Suite, runs: Sequence[RunSpec], out: Path, keep_tlogs: bool
 
 def validate_config(task: Any) -> None:
     """Build and load one run's service config (no simulator): a bad key stops here, exit 2."""
-    from papf_companion import demo
+    from papf_companion.demo import run as demo
     from papf_companion.service.config import load_service_config
     from papf_companion.suite.run import base_config
 

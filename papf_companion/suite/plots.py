@@ -26,8 +26,8 @@ def runs_to_plot(rows: Sequence[Mapping[str, Any]], worst_n: int) -> list[str]:
 
 def plot_run(run_dir: Path) -> Path | None:
     """track.png of one run from its truth log, summary and config; None without them."""
-    from papf_companion import demo
-    from papf_companion.demo_plot import DPI, track_figure
+    from papf_companion.demo import run as demo
+    from papf_companion.demo.plot import DPI, track_figure
     from papf_companion.service.config import load_service_config
 
     summary_path = run_dir / "summary.json"

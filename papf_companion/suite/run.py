@@ -1,7 +1,7 @@
 """One suite run in this process: sitl-boat (a subprocess) and the service, in lockstep.
 
-The demo's machinery does the work (`papf_companion.demo`: the service config of a run, the
-simulator's start and stop, the service loop; `demo_summary`: the truth-based summary), so a
+The demo's machinery does the work (`papf_companion.demo.run`: the service config of a run, the
+simulator's start and stop, the service loop; `demo.summary`: the truth-based summary), so a
 suite run is exactly a demo run on a generated scenario. :func:`run_task` takes and returns
 plain picklable data, so a process pool and Ray can both call it.
 """
@@ -77,8 +77,8 @@ def run_task(task: RunTask) -> dict[str, Any]:
 
 
 def _run(task: RunTask, out: Path, wall0: float) -> dict[str, Any]:
-    from papf_companion import demo
-    from papf_companion.demo_summary import build_summary
+    from papf_companion.demo import run as demo
+    from papf_companion.demo.summary import build_summary
     from papf_companion.service.config import load_service_config
 
     spec = task.spec
@@ -99,7 +99,7 @@ def _run(task: RunTask, out: Path, wall0: float) -> dict[str, Any]:
                                scenario=scenario)
         with (out / "service.log").open("w", encoding="utf-8") as log, \
                 contextlib.redirect_stderr(log), contextlib.redirect_stdout(log):
-            status = asyncio.run(demo._run_service(cfg, out, args))
+            status = asyncio.run(demo.run_service(cfg, out, args))
     finally:
         demo.stop_simulator(proc)
     wall_s = time.monotonic() - wall0

@@ -1,7 +1,7 @@
 """One run's scores, from the simulator's truth: a flat results row and its encounters.
 
 Distances are hull to hull (the own hull rectangle to each vessel's AIS hull rectangle and each
-obstacle's outline, as `demo_summary.closest_approaches` measures them at the truth states);
+obstacle's outline, as `demo.summary.closest_approaches` measures them at the truth states);
 collisions and near misses are the simulator's own counts at its check rate, with the suite's
 near-miss distance. A run is *ok* when every goal is reached with no collision and no near miss;
 COLREGs verdicts are scored alongside, never folded into that.

@@ -14,8 +14,8 @@ import pytest
 import yaml
 
 from papf_companion.cli import main
-from papf_companion.demo import read_truth
-from papf_companion.demo_summary import Geometry, closest_approaches
+from papf_companion.demo.run import read_truth
+from papf_companion.demo.summary import Geometry, closest_approaches
 
 pytestmark = pytest.mark.sitl
 
