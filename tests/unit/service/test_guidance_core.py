@@ -204,6 +204,7 @@ def test_the_shell_dates_a_second_source_s_contact_on_the_vehicle_clock(tmp_path
 
     cfg_path = tmp_path / "service.yaml"
     cfg_path.write_text(f"origin: {{lat_deg: {LAT0}, lon_deg: {LON0}}}\n"
+                        "goals: {source: mission}\n"
                         "logs: {tlog: false, events: false}\n")
     svc = CompanionService(load_service_config(cfg_path), wall=lambda: 1000.0)
     svc.on_message(heartbeat())

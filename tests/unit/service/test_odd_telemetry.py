@@ -35,7 +35,7 @@ def test_one_fix_stamped_2_31_ms_ahead_does_not_freeze_the_estimate(tmp_path) ->
     svc.on_message(position(far, 5_000.0))  # a glitch kilometres off, days in the future
     before = len(targets(sent))
     _run(svc, wall, 5.2, 20)
-    est = svc.filter.estimate(svc.now_s())
+    est = svc.core.sensing.filter.estimate(svc.now_s())
     assert est is not None and est.valid, est.reason
     assert est.pos_std_m < 5.0 and abs(est.y_m - 0.4 * 9.0) < 10.0  # not 5 km off
     assert len(targets(sent)) - before >= 15  # still steering, on the real position
