@@ -205,6 +205,9 @@ class VehicleLink:
         self.time_boot_ms: int | None = None
         self.params: dict[str, float] = {}
         self.param_problems: dict[str, str] = {}
+        self.raw_params: dict[str, float] = {}
+        """Every parameter as the vehicle reported it, implausible ones too (for preflight,
+        which must name the bad value and its fix; `params` holds NaN for those)."""
         """Why a parameter's value was refused (see PARAM_RANGES), by name."""
         self.ekf_flags: int | None = None
         """The newest EKF_STATUS_REPORT.flags (None until one arrives)."""
@@ -268,6 +271,7 @@ class VehicleLink:
         elif kind == "PARAM_VALUE":
             name = _text(msg.param_id)
             value = float(msg.param_value)
+            self.raw_params[name] = value
             problem = check_param(name, value)
             if problem is not None:
                 self.counters["bad_param"] += 1

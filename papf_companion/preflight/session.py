@@ -146,7 +146,7 @@ class _Session:
             not (self.params_left & self.required_params)
 
     def finish(self) -> Observed:
-        self.obs.params = dict(self.link.params)
+        self.obs.params = dict(self.link.raw_params)
         self.obs.ekf_flags = self.link.ekf_flags
         self.obs.prearm_ok = self.link.prearm_ok
         self.obs.window_s = self.window_s

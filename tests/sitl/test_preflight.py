@@ -69,7 +69,8 @@ def test_config_settings_are_checked_and_a_paced_simulator_works_too(sitl_factor
     config = tmp_path / "boat.yaml"
     config.write_text("connection: {source_system: 7}\n"
                       "planner: {max_speed_mps: 5.0, cruise_speed_mps: 2.0}\n"
-                      "contacts: {nmea: 'udp:127.0.0.1:10110'}\n")
+                      "contacts: {nmea: 'udp:127.0.0.1:10110'}\n"
+                      "goals: {source: mission}\n")
     code, lines = _preflight(sitl.port, "--config", str(config), "--window-s", "3")
     assert code == 1, "\n".join(lines)
     assert "set SYSID_THISMAV = 7" in _finding(lines, "SYSID_THISMAV")
