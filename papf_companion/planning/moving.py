@@ -35,6 +35,7 @@ from papf_companion.planning.colregs import (
 )
 from papf_companion.planning.obstacles import ObstacleSet
 from papf_companion.planning.planner import OwnShip
+from papf_companion.planning.traffic import SeamanshipParams, Traffic, TrafficContact
 
 # Below this relative speed the range does not change: no closest approach to predict.
 MIN_RELATIVE_SPEED_MPS = 1e-3
@@ -112,10 +113,41 @@ class MovingParams:
     release_opening_m: float = 20.0
     # Length of the keep-out extension of the predicted footprint on the forbidden side.
     keep_out_m: float = 100.0
+    # Seamanship (planning/seamanship.py): explicit give-way / stand-on manoeuvres with speed
+    # as an avoidance action, in place of the predictive field on vessels. Off: the paper's
+    # moving-obstacle prediction as before.
+    seamanship: bool = True
+    cpa_clear_m: float = 45.0  # give-way CPA counted clear at half the hull diagonal + this
+    resume_extra_m: float = 60.0  # the goal course is resumed at a CPA this much larger
+    action_tcpa_s: float = 240.0  # give-way action starts at this TCPA (or sooner)
+    min_alteration_deg: float = 30.0  # the least alteration of course (rule 8: apparent)
+    max_alteration_deg: float = 90.0
+    shadow_rel_speed_mps: float = 0.4  # slower relative motion inside the clear CPA: shadowing
+    slow_contact_mps: float = 0.5  # slower vessels are avoided like islands (no COLREGs)
+
+    def seamanship_params(self) -> SeamanshipParams:
+        """The seamanship layer's view of these parameters."""
+        return SeamanshipParams(
+            enabled=self.seamanship,
+            safety_margin_m=self.safety_margin_m,
+            cpa_clear_m=self.cpa_clear_m,
+            resume_extra_m=self.resume_extra_m,
+            action_tcpa_s=self.action_tcpa_s,
+            horizon_s=self.horizon_s,
+            min_alteration_rad=math.radians(self.min_alteration_deg),
+            max_alteration_rad=math.radians(self.max_alteration_deg),
+            shadow_rel_speed_mps=self.shadow_rel_speed_mps,
+            slow_contact_mps=self.slow_contact_mps,
+        )
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
+            if f.name == "seamanship":
+                if not isinstance(value, bool):
+                    raise ValueError(f"moving parameter seamanship must be true or false, "
+                                     f"got {value!r}")
+                continue
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ValueError(f"moving parameter {f.name} must be a number, got {value!r}")
             if not math.isfinite(value):
@@ -123,7 +155,15 @@ class MovingParams:
         for name in ("horizon_s", "cpa_threshold_m", "imminent_tcpa_s", "imminent_cpa_m"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"moving parameter {name} must be > 0, got {getattr(self, name)}")
-        for name in ("safety_margin_m", "release_opening_m", "keep_out_m"):
+        for name in ("cpa_clear_m", "action_tcpa_s", "shadow_rel_speed_mps"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"moving parameter {name} must be > 0, got {getattr(self, name)}")
+        if not 0.0 < self.min_alteration_deg <= self.max_alteration_deg <= 150.0:
+            raise ValueError(
+                "moving parameters need 0 < min_alteration_deg <= max_alteration_deg <= 150, "
+                f"got {self.min_alteration_deg} and {self.max_alteration_deg}")
+        for name in ("safety_margin_m", "release_opening_m", "keep_out_m", "resume_extra_m",
+                     "slow_contact_mps"):
             if getattr(self, name) < 0.0:
                 raise ValueError(f"moving parameter {name} must be >= 0, got {getattr(self, name)}")
         if not isinstance(self.max_contacts, int) or self.max_contacts < 1:
@@ -182,6 +222,7 @@ class EncounterDecision:
     pass_side: PassSide
     imminent: bool = False
     keep_out_enu_rad: float | None = None
+    reference_course_enu_rad: float | None = None  # our heading when it began (stand-on)
 
 
 @dataclass(frozen=True)
@@ -204,6 +245,7 @@ class MovingPicture:
     current: ObstacleSet  # footprints now: repulsive field
     predicted: ObstacleSet  # shaped footprints at TCPA of the active contacts: predictive field
     encounters: tuple[Encounter, ...]  # one per contact, in the order given
+    traffic: Traffic | None = None  # for the seamanship layer (None when it is off)
 
 
 def cpa_tcpa(
@@ -354,10 +396,36 @@ def moving_obstacles(
     active = set(acting[: params.max_contacts])
 
     current = _footprints(rows, params.safety_margin_m)
-    predicted = _predicted([rows[i] for i in sorted(active)], params)
+    traffic = None
+    if params.seamanship:
+        # The manoeuvres come from the seamanship layer; the predictive field is kept only
+        # for vessels too slow to have a course, on their footprints now, as on an island.
+        slow = [r for r in rows if r.contact.speed_mps < params.slow_contact_mps]
+        predicted = _footprints(slow, params.safety_margin_m) if slow else ObstacleSet([])
+        traffic = _traffic(rows, params)
+        predicted.traffic = traffic  # type: ignore[attr-defined]
+    else:
+        predicted = _predicted([rows[i] for i in sorted(active)], params)
     encounters = tuple(_encounter(r, i in active) for i, r in enumerate(rows))
     kept = tuple(r.decision for r in rows if r.decision is not None)
-    return MovingPicture(current, predicted, encounters), EncounterMemory(kept)
+    return MovingPicture(current, predicted, encounters, traffic), EncounterMemory(kept)
+
+
+def _traffic(rows: list[_Row], params: MovingParams) -> Traffic:
+    """The vessels' kinematics and held decisions, for the seamanship layer."""
+    out = []
+    for r in rows:
+        c, d = r.contact, r.decision
+        out.append(TrafficContact(
+            c.contact_id, c.x_m, c.y_m, c.vx_mps, c.vy_mps,
+            0.5 * math.hypot(c.length_m, c.beam_m),
+            situation=d.situation.value if d is not None else "safe",
+            role=d.role.value if d is not None else "none",
+            pass_side=d.pass_side.value if d is not None else "none",
+            imminent=d.imminent if d is not None else False,
+            reference_course_enu_rad=d.reference_course_enu_rad if d is not None else None,
+        ))
+    return Traffic(tuple(out), params.seamanship_params())
 
 
 def _check_own(own: OwnShip, velocity: tuple[float, float]) -> None:
@@ -405,6 +473,7 @@ def _row(
             role_of(situation),
             side,
             keep_out_enu_rad=keep_out_direction(side, own.heading_enu_rad),
+            reference_course_enu_rad=own.heading_enu_rad,
         )
     if (
         decision is not None

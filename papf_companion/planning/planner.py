@@ -32,6 +32,8 @@ from papf_companion.planning.limits import (
 )
 from papf_companion.planning.obstacles import ObstacleSet
 from papf_companion.planning.params import PlannerParams
+from papf_companion.planning.seamanship import Advice, SeamanshipMemory, advise
+from papf_companion.planning.traffic import Traffic
 
 # Inside a moving footprint the repulsive field is taken at this fraction of d_o from the
 # outline, pushing out through the nearest side: strong (the force grows as 1/rho^3) yet
@@ -84,15 +86,24 @@ class PlannerInputs:
     obstacles: ObstacleSet
     moving: ObstacleSet | None = None
     predicted: ObstacleSet | None = None
+    traffic: Traffic | None = None  # the vessels for the seamanship layer (see `traffic_of`)
+
+    def traffic_of(self) -> Traffic | None:
+        """The traffic: given here, or carried by the predicted set `moving_obstacles` built
+        (so a caller that passes only the two sets gets the seamanship layer too)."""
+        if self.traffic is not None:
+            return self.traffic
+        return getattr(self.predicted, "traffic", None)
 
 
 @dataclass(frozen=True)
 class PlannerMemory:
-    """The progress watchdog, carried between steps by the caller."""
+    """The progress watchdog and the seamanship engagement, carried between steps."""
 
     goal_xy_m: tuple[float, float] | None = None
     best_goal_distance_m: float = math.inf
     steps_without_progress: int = 0
+    seamanship: SeamanshipMemory | None = None
 
 
 @dataclass(frozen=True)
@@ -147,6 +158,7 @@ class PlannerOutput:
     min_moving_clearance_m: float = math.inf  # to the nearest moving footprint (0 inside)
     nearest_moving: str = ""
     inside_moving: str = ""  # the footprint the vehicle is inside: it steers out, not holds
+    advice: Advice = field(default_factory=Advice)  # the seamanship manoeuvre in force
 
 
 def _hold(status: Status, reason: str, own: OwnShip, **extra: object) -> PlannerOutput:
@@ -266,8 +278,18 @@ def plan(
     if goal_distance <= goal.acceptance_radius_m:
         return _hold(Status.REACHED, "goal reached", own, **where), PlannerMemory()
 
+    # Seamanship: a give-way or stand-on manoeuvre turns the attraction onto its course.
+    traffic = inputs.traffic_of()
+    advice, sea_memory = Advice(), None
+    if traffic is not None and traffic.params.enabled:
+        advice, sea_memory = advise(
+            own.x_m, own.y_m, own.heading_enu_rad, own.speed_mps, g, traffic,
+            params.cruise_speed_mps, params.min_speed_mps, memory.seamanship)
     # Attractive + repulsive (eqs 1-4) -> ideal heading theta_v.
     f_att = fields.attractive_force_xy(q, g, params.k_att, params.d_goal_parabolic_m)
+    if advice.course_enu_rad is not None:
+        size = math.hypot(f_att[0], f_att[1])
+        f_att = (size * math.cos(advice.course_enu_rad), size * math.sin(advice.course_enu_rad))
     rep1x = rep1y = rep2x = rep2y = 0.0
     if n_obstacles:
         rep1x, rep1y, rep2x, rep2y = fields.repulsive_force_sums(
@@ -337,14 +359,15 @@ def plan(
         return _hold(Status.STALLED, reason, own, **where, **terms), memory
 
     # Progress watchdog: no approach by stall_progress_m within the window -> stalled.
-    if memory.goal_xy_m == g:
+    # Manoeuvring for traffic is not a local minimum: the watchdog starts afresh after it.
+    if memory.goal_xy_m == g and not advice.action:
         best, idle = memory.best_goal_distance_m, memory.steps_without_progress
     else:  # a new goal starts the watchdog afresh
         best, idle = math.inf, 0
     if goal_distance < best - params.stall_progress_m:
-        memory = PlannerMemory(g, goal_distance, 0)
+        memory = PlannerMemory(g, goal_distance, 0, sea_memory)
     else:
-        memory = PlannerMemory(g, best, idle + 1)
+        memory = PlannerMemory(g, best, idle + 1, sea_memory)
     if memory.steps_without_progress >= params.stall_window_steps:
         reason = f"no progress toward the goal for {params.stall_window_s:.0f} s: local minimum"
         return _hold(Status.STALLED, reason, own, **where, **terms), memory
@@ -368,12 +391,14 @@ def plan(
         )
     else:
         band, speed = SpeedBand.CONSTANT, params.cruise_speed_mps
+    speed = _advised_speed(speed, own.speed_mps, advice, params)
     heading = wrap_pi(own.heading_enu_rad + turn)
+    reason = advice.reason
+    if inside_moving:
+        reason = f"inside the safety margin of contact {inside_moving!r}: steering out of it"
     return PlannerOutput(
         Status.OK,
-        f"inside the safety margin of contact {inside_moving!r}: steering out of it"
-        if inside_moving
-        else "",
+        reason,
         heading,
         speed,
         heading_ideal_enu_rad=heading_ideal,
@@ -383,7 +408,20 @@ def plan(
         band=band,
         **where,  # type: ignore[arg-type]
         forces=forces,
+        advice=advice,
     ), memory
+
+
+def _advised_speed(speed_mps: float, own_speed_mps: float, advice: Advice,
+                   params: PlannerParams) -> float:
+    """Speed as an avoidance action: not reduced (stand-on: Algorithm 1 may still reach its
+    V_max, the speed the give-way vessel sees us settle on) or capped (give-way), within the
+    deceleration limit of Algorithm 1; below V_min down to a stop if the manoeuvre asks."""
+    if advice.hold_speed:
+        return max(speed_mps, min(own_speed_mps, params.max_speed_mps))
+    if advice.speed_cap_mps is None or speed_mps <= advice.speed_cap_mps:
+        return speed_mps
+    return max(advice.speed_cap_mps, own_speed_mps - params.decel_mps2 * params.dt_s)
 
 
 def _toward_static(

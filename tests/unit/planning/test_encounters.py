@@ -110,7 +110,8 @@ class Run:
         return {s for s, _, _, _ in self.decisions[cid] if s is not Situation.SAFE}
 
 
-def simulate(own: OwnShip, goal: Goal, vessels: list[Vessel], max_steps: int = 2000) -> Run:
+def simulate(own: OwnShip, goal: Goal, vessels: list[Vessel], max_steps: int = 2000,
+             moving: MovingParams = MOVING) -> Run:
     memory: EncounterMemory | None = None
     planner_memory = PlannerMemory()
     xy, headings = [(own.x_m, own.y_m)], [own.heading_enu_rad]
@@ -128,7 +129,7 @@ def simulate(own: OwnShip, goal: Goal, vessels: list[Vessel], max_steps: int = 2
             own.speed_mps * math.sin(own.heading_enu_rad),
         )
         picture, memory = moving_obstacles(
-            own, velocity, [v.track() for v in vessels], MOVING, memory
+            own, velocity, [v.track() for v in vessels], moving, memory
         )
         for e in picture.encounters:
             decisions[e.contact_id].append((e.situation, e.role, e.pass_side, e.active))
@@ -275,21 +276,28 @@ def test_overtaking_a_slower_vessel_passes_it_with_clearance() -> None:
 # --- three vessels ----------------------------------------------------------------------------
 
 
-def test_three_vessels_no_collision_no_side_flips() -> None:
-    """Head-on, crossing from starboard, and a fast overtaker that does not keep clear."""
+@pytest.mark.parametrize("seamanship", [False, True])
+def test_three_vessels_no_collision_no_side_flips(seamanship: bool) -> None:
+    """Head-on, crossing from starboard, and a fast overtaker that does not keep clear.
+
+    With the seamanship layer the early alteration for the head-on vessel already opens the
+    crossing vessel's CPA, so that one may never become an encounter at all."""
     vessels = [
         Vessel("head_on", 520, 5, WEST, 3.0),
         Vessel("starboard", 260, -260, NORTH, 3.0),
         Vessel("overtaker", -100, -30, EAST, 6.0),
     ]
-    run = simulate(OwnShip(0, 0, EAST, 2.0), Goal(700, 0), vessels)
+    moving = MovingParams(seamanship=seamanship)
+    run = simulate(OwnShip(0, 0, EAST, 2.0), Goal(700, 0), vessels, moving=moving)
     assert run.reached
     assert run.min_hull_distance_m() >= MARGIN_M
     for v in vessels:
-        assert len(run.situations(v.cid)) == 1, v.cid
-        assert len(run.sides(v.cid)) == 1, v.cid  # chosen once, never flipped
+        if v.cid != "starboard" or not seamanship:
+            assert len(run.situations(v.cid)) == 1, v.cid
+        assert len(run.situations(v.cid)) <= 1, v.cid
+        assert len(run.sides(v.cid)) <= 1, v.cid  # chosen once, never flipped
     assert run.situations("head_on") == {Situation.HEAD_ON}
-    assert run.situations("starboard") == {Situation.CROSSING_GIVE_WAY}
+    assert run.situations("starboard") <= {Situation.CROSSING_GIVE_WAY}
     assert run.situations("overtaker") == {Situation.OVERTAKEN}
     assert run.sides("overtaker") == {PassSide.STARBOARD}  # imminent: away from its side
 

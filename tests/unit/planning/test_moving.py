@@ -24,7 +24,7 @@ from papf_companion.planning.moving import (
 )
 
 L_M, B_M = 12.0, 4.0
-PARAMS = MovingParams()
+PARAMS = MovingParams(seamanship=False)  # the predicted footprints: the paper's prediction
 M = PARAMS.safety_margin_m
 EAST = OwnShip(0.0, 0.0, 0.0, 2.0)  # heading east at 2 m/s
 EAST_V = (2.0, 0.0)

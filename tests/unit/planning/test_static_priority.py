@@ -9,6 +9,7 @@ from shapely.geometry import Polygon
 from papf_companion.planning import Goal, ObstacleSet, OwnShip, PlannerInputs, PlannerParams, plan
 from papf_companion.planning.moving import MovingContact, MovingParams, moving_obstacles
 
+PAPER = MovingParams(seamanship=False)  # the yield acts on the paper's predictive terms
 BANK = Polygon([(12.0, -100.0), (200.0, -100.0), (200.0, 900.0), (12.0, 900.0)])
 
 
@@ -16,7 +17,7 @@ def step(x_m: float, with_bank: bool) -> tuple[float, float]:
     """Net planner force (x) for an own ship at x_m heading north, a vessel passing west."""
     own = OwnShip(x_m, 0.0, math.pi / 2, 2.0)
     ferry = MovingContact("ferry", -10.0, 40.0, 0.0, -3.0, 25.0, 7.0)
-    picture, _ = moving_obstacles(own, (0.0, 2.0), [ferry], MovingParams(), None)
+    picture, _ = moving_obstacles(own, (0.0, 2.0), [ferry], PAPER, None)
     statics = ObstacleSet([BANK], ["bank"]) if with_bank else ObstacleSet([], [])
     inputs = PlannerInputs(own, Goal(x_m, 800.0), statics, moving=picture.current,
                            predicted=picture.predicted)
@@ -45,7 +46,7 @@ def test_several_vessels_near_one_static_obstacle() -> None:
     own = OwnShip(6.0, 0.0, math.pi / 2, 2.0)
     far = MovingContact("far", -150.0, 300.0, 0.0, -2.0, 12.0, 4.0)
     near = MovingContact("near", -10.0, 40.0, 0.0, -3.0, 25.0, 7.0)
-    picture, _ = moving_obstacles(own, (0.0, 2.0), [far, near], MovingParams(), None)
+    picture, _ = moving_obstacles(own, (0.0, 2.0), [far, near], PAPER, None)
     inputs = PlannerInputs(own, Goal(6.0, 800.0), ObstacleSet([BANK], ["bank"]),
                            moving=picture.current, predicted=picture.predicted)
     out, _ = plan(inputs, PlannerParams())

@@ -1,0 +1,290 @@
+"""Seamanship in close quarters: give-way and stand-on manoeuvres as explicit (course, speed).
+
+The potential field steers round shapes; it does not know that a ship will be somewhere else
+in a minute, and its predictive term on a moving footprint feeds back on our own velocity
+(the footprint moves with the TCPA, the bisector with it: heading chatter). This layer decides
+the manoeuvre from the vessels' velocities instead, as a seaman does, and hands the planner
+a course to steer (the attraction is turned onto it, so the chart's repulsion still acts) and
+a speed to keep below:
+
+* Give way (rules 8, 13-16): a vessel we must keep clear of whose CPA on the goal course is
+  below its hull + `cpa_clear_m` within `action_tcpa_s` triggers an action. The action is the
+  first (alteration, speed) in a fixed order, at least `min_alteration_rad` to the side the
+  decision asks (starboard unless overtaking), that clears every vessel in sight (the vessels
+  we stand on for as well), judged on constant velocities from now. Course first, then slower,
+  then stopped: speed is an avoidance action when no heading within the limit opens the CPA,
+  when the vessels ask for turns to both sides, or when we shadow one (near-zero relative
+  speed inside the clear CPA, where the CPA says nothing). The chosen action only ever grows
+  during an engagement (a ratchet: one substantial action, no sequence of small ones, no
+  chatter); the engagement ends when the goal course at cruise speed clears every trigger by
+  `resume_extra_m` more.
+* Never to port for a vessel forward of our beam on our starboard side (unless we overtake
+  it), nor for a stand-on vessel on our port side when we act alone (rule 17(c)).
+* Stand on (rule 17): with a stand-on encounter in force and no vessel to give way to, keep
+  the course held when it began and the speed, until the closest approach is past or the
+  collision becomes imminent (then the vessel is a trigger, port turns forbidden).
+
+`clear_away` is the same judgement for a caller about to hold: is a vessel closing, and what
+(course, speed) keeps clear of it. Pure: no I/O, no clock; the state crosses steps in
+`SeamanshipMemory`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from papf_companion.planning.angles import wrap_pi
+from papf_companion.planning.traffic import SeamanshipParams, Traffic, TrafficContact
+
+_ABAFT_BEAM_RAD = math.radians(112.5)
+STARBOARD, PORT = -1, 1
+
+
+@dataclass(frozen=True)
+class SeamanshipMemory:
+    """The engagement in force: the vessels acted for, the base course and the action index."""
+
+    engaged: tuple[str, ...] = ()
+    base_course_enu_rad: float = 0.0
+    level: int = 0
+
+
+@dataclass(frozen=True)
+class Advice:
+    """What the planner should do this step. `action` "" means: plan as usual."""
+
+    action: str = ""  # "give_way" | "stand_on" | ""
+    course_enu_rad: float | None = None
+    speed_cap_mps: float | None = None
+    hold_speed: bool = False
+    contacts: tuple[str, ...] = ()
+    reason: str = ""
+    alteration_rad: float = 0.0  # the alteration from the base course (+ = port)
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    side: int  # STARBOARD, PORT or 0 (the base course)
+    alteration_rad: float
+    speed_mps: float
+
+
+def _cpa_tcpa(px: float, py: float, vx: float, vy: float) -> tuple[float, float, float]:
+    """(CPA, TCPA, |v|) of a relative position and velocity; TCPA inf without motion."""
+    v2 = vx * vx + vy * vy
+    if v2 < 1e-12:
+        return math.hypot(px, py), math.inf, 0.0
+    t = -(px * vx + py * vy) / v2
+    return math.hypot(px + vx * t, py + vy * t), t, math.sqrt(v2)
+
+
+def _margin(c: TrafficContact, x: float, y: float, ux: float, uy: float, required_m: float,
+            p: SeamanshipParams) -> float:
+    """How far the closest approach stays outside `required_m` (inf: no approach ahead)."""
+    px, py = c.x_m - x, c.y_m - y
+    cpa, tcpa, rel = _cpa_tcpa(px, py, c.vx_mps - ux, c.vy_mps - uy)
+    if rel < p.shadow_rel_speed_mps:  # shadowing: the range is what we will have
+        return math.hypot(px, py) - required_m
+    if tcpa <= 0.0 or tcpa > p.horizon_s:
+        return math.inf
+    return cpa - required_m
+
+
+def _required_m(c: TrafficContact, trigger: bool, p: SeamanshipParams) -> float:
+    return c.half_diagonal_m + (p.cpa_clear_m if trigger else p.safety_margin_m)
+
+
+def _bearing(c: TrafficContact, x: float, y: float, heading: float) -> float:
+    return wrap_pi(math.atan2(c.y_m - y, c.x_m - x) - heading)
+
+
+def _gives_way(c: TrafficContact) -> bool:
+    return c.role == "give_way" or c.imminent
+
+
+def _port_forbidden(c: TrafficContact, x: float, y: float, heading: float) -> bool:
+    """A turn to port would break the rules for this vessel."""
+    brg = _bearing(c, x, y, heading)
+    if c.situation != "overtaking" and -_ABAFT_BEAM_RAD < brg < 0.0:
+        return True  # forward of the beam on our starboard side (rules 15, 16)
+    return c.role == "stand_on" and brg > 0.0  # rule 17(c), acting alone
+
+
+def _turn_sign(c: TrafficContact, x: float, y: float, heading: float) -> int:
+    if c.pass_side == "starboard":
+        return PORT
+    if c.pass_side in ("port", "astern"):
+        return STARBOARD
+    return STARBOARD if _bearing(c, x, y, heading) >= 0.0 else PORT  # away from it
+
+
+def _candidates(side: int, both: bool, p: SeamanshipParams, cruise: float,
+                v_min: float) -> list[_Candidate]:
+    """The actions in order of preference: course first, then slower, then stopped."""
+    steps = max(0, round((p.max_alteration_rad - p.min_alteration_rad)
+                         / p.alteration_step_rad))
+    alts = [p.min_alteration_rad + i * p.alteration_step_rad for i in range(steps + 1)]
+    sides = [side, -side] if both else [side]
+    out: list[_Candidate] = []
+    for s in sides:
+        for a in alts:
+            out += [_Candidate(s, a, cruise), _Candidate(s, a, v_min)]
+    out += [_Candidate(0, 0.0, v_min), _Candidate(0, 0.0, 0.5 * v_min)]
+    for s in sides:
+        for a in alts:
+            out.append(_Candidate(s, a, 0.5 * v_min))
+    out += [_Candidate(0, 0.0, 0.0)]
+    return out
+
+
+def _velocity(c: _Candidate, base: float) -> tuple[float, float, float]:
+    course = wrap_pi(base + c.side * c.alteration_rad)
+    return course, c.speed_mps * math.cos(course), c.speed_mps * math.sin(course)
+
+
+def _worst(contacts: tuple[TrafficContact, ...], triggers: set[str], x: float, y: float,
+           ux: float, uy: float, p: SeamanshipParams) -> float:
+    return min((_margin(c, x, y, ux, uy, _required_m(c, c.contact_id in triggers, p), p)
+                for c in contacts), default=math.inf)
+
+
+def _is_trigger(c: TrafficContact, x: float, y: float, gx: float, gy: float, engaged: bool,
+                own_v: tuple[float, float], p: SeamanshipParams) -> bool:
+    """Must we act for this vessel? On the goal course at cruise speed it would come too close
+    (or we shadow it now). An engaged vessel stays a trigger until clear by `resume_extra_m`."""
+    if c.speed_mps < p.slow_contact_mps:
+        return False  # charted like an island: the field steers round it
+    extra = p.resume_extra_m if engaged else 0.0
+    required = _required_m(c, True, p) + extra
+    px, py = c.x_m - x, c.y_m - y
+    _, _, rel_now = _cpa_tcpa(px, py, c.vx_mps - own_v[0], c.vy_mps - own_v[1])
+    shadowing = rel_now < p.shadow_rel_speed_mps and math.hypot(px, py) < required
+    if shadowing:
+        return True
+    if not _gives_way(c):
+        return False
+    cpa, tcpa, rel = _cpa_tcpa(px, py, c.vx_mps - gx, c.vy_mps - gy)
+    if rel < p.shadow_rel_speed_mps:
+        return math.hypot(px, py) < required
+    return 0.0 <= tcpa <= p.action_tcpa_s and cpa < required
+
+
+def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
+           goal_xy_m: tuple[float, float], traffic: Traffic, cruise_speed_mps: float,
+           min_speed_mps: float, memory: SeamanshipMemory | None
+           ) -> tuple[Advice, SeamanshipMemory]:
+    """The manoeuvre for this step (see the module docstring) and the state to carry on."""
+    p = traffic.params
+    memory = memory or SeamanshipMemory()
+    if not p.enabled or not traffic.contacts:
+        return Advice(), SeamanshipMemory()
+    goal_course = math.atan2(goal_xy_m[1] - y_m, goal_xy_m[0] - x_m)
+    gx, gy = cruise_speed_mps * math.cos(goal_course), cruise_speed_mps * math.sin(goal_course)
+    own_v = (speed_mps * math.cos(heading_enu_rad), speed_mps * math.sin(heading_enu_rad))
+    held = set(memory.engaged)
+    triggers = [c for c in traffic.contacts
+                if _is_trigger(c, x_m, y_m, gx, gy, c.contact_id in held, own_v, p)]
+    if not triggers:
+        return _stand_on(x_m, y_m, heading_enu_rad, speed_mps, traffic), SeamanshipMemory()
+
+    ids = {c.contact_id for c in triggers}
+    fresh = not (held & ids)
+    base = goal_course if fresh else memory.base_course_enu_rad
+    signs = [_turn_sign(c, x_m, y_m, heading_enu_rad) for c in triggers]
+    side = STARBOARD if STARBOARD in signs else PORT
+    port_ok = not any(_port_forbidden(c, x_m, y_m, heading_enu_rad) for c in traffic.contacts)
+    if side == PORT and not port_ok:
+        side = STARBOARD
+    both = port_ok and len(set(signs)) > 1
+    options = _candidates(side, both, p, cruise_speed_mps, min_speed_mps)
+    start = 0 if fresh else min(memory.level, len(options) - 1)
+    chosen, best, best_margin = None, start, -math.inf
+    for i in range(start, len(options)):
+        _, ux, uy = _velocity(options[i], base)
+        worst = _worst(traffic.contacts, ids, x_m, y_m, ux, uy, p)
+        if worst >= 0.0:
+            chosen = i
+            break
+        if worst > best_margin + 1e-9:
+            best, best_margin = i, worst
+    index = chosen if chosen is not None else best
+    cand = options[index]
+    course, _, _ = _velocity(cand, base)
+    names = ", ".join(sorted(ids))
+    side_word = {STARBOARD: "starboard", PORT: "port", 0: "the course"}[cand.side]
+    verdict = "clears" if chosen is not None else "best available, does not clear"
+    reason = (f"giving way to {names}: {math.degrees(cand.alteration_rad):.0f} deg to "
+              f"{side_word} at {cand.speed_mps:.1f} m/s ({verdict})")
+    advice = Advice("give_way", course, cand.speed_mps, False, tuple(sorted(ids)), reason,
+                    cand.side * cand.alteration_rad)
+    return advice, SeamanshipMemory(tuple(sorted(ids)), base, index)
+
+
+def _stand_on(x: float, y: float, heading: float, speed: float, traffic: Traffic) -> Advice:
+    """Rule 17(a): keep course and speed while a vessel that must give way to us approaches."""
+    p = traffic.params
+    own_vx, own_vy = speed * math.cos(heading), speed * math.sin(heading)
+    for c in traffic.contacts:
+        if c.role != "stand_on" or c.imminent or c.speed_mps < p.slow_contact_mps:
+            continue
+        _, tcpa, rel = _cpa_tcpa(c.x_m - x, c.y_m - y, c.vx_mps - own_vx, c.vy_mps - own_vy)
+        if rel < p.shadow_rel_speed_mps or not 0.0 <= tcpa <= p.horizon_s:
+            continue
+        course = c.reference_course_enu_rad if c.reference_course_enu_rad is not None else heading
+        return Advice("stand_on", course, None, True, (c.contact_id,),
+                      f"standing on for {c.contact_id}: course and speed kept")
+    return Advice()
+
+
+@dataclass(frozen=True)
+class ClearAway:
+    """A manoeuvre that keeps clear of closing vessels, for a caller that is about to hold."""
+
+    course_enu_rad: float
+    speed_mps: float
+    contacts: tuple[str, ...]
+    reason: str
+
+
+def closing_vessels(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
+                    traffic: Traffic) -> tuple[str, ...]:
+    """The vessels that would come within their hull + clear CPA of us if we stopped or held
+    our course and speed (the two things a holding boat does): ids sorted."""
+    p = traffic.params
+    vx, vy = speed_mps * math.cos(heading_enu_rad), speed_mps * math.sin(heading_enu_rad)
+    out = []
+    for c in traffic.contacts:
+        need = _required_m(c, True, p)
+        worst = min(_margin(c, x_m, y_m, 0.0, 0.0, need, p),
+                    _margin(c, x_m, y_m, vx, vy, need, p))
+        moving_or_near = (c.speed_mps >= p.slow_contact_mps
+                          or math.hypot(c.x_m - x_m, c.y_m - y_m) < need)
+        if worst < 0.0 and moving_or_near:
+            out.append(c.contact_id)
+    return tuple(sorted(out))
+
+
+def clear_away(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
+               traffic: Traffic, cruise_speed_mps: float, min_speed_mps: float
+               ) -> ClearAway | None:
+    """None when no vessel is closing (holding is safe); else the (course, speed) with the
+    largest worst-case margin to every vessel, port turns excluded where the rules forbid
+    them, preferring to keep moving. Judged on constant velocities from now."""
+    closing = closing_vessels(x_m, y_m, heading_enu_rad, speed_mps, traffic)
+    if not closing:
+        return None
+    p = traffic.params
+    port_ok = not any(_port_forbidden(c, x_m, y_m, heading_enu_rad) for c in traffic.contacts)
+    options = _candidates(STARBOARD, port_ok, p, cruise_speed_mps, min_speed_mps)
+    options = [_Candidate(0, 0.0, cruise_speed_mps), *options]
+    best, best_margin = options[0], -math.inf
+    for cand in options:
+        _, ux, uy = _velocity(cand, heading_enu_rad)
+        worst = _worst(traffic.contacts, set(closing), x_m, y_m, ux, uy, p)
+        if worst > best_margin + 1e-9:
+            best, best_margin = cand, worst
+    course, _, _ = _velocity(best, heading_enu_rad)
+    names = ", ".join(closing)
+    return ClearAway(course, best.speed_mps, closing,
+                     f"keeping clear of closing vessel(s) {names} before holding")
