@@ -48,6 +48,7 @@ class SeamanshipMemory:
     engaged: tuple[str, ...] = ()
     base_course_enu_rad: float = 0.0
     level: int = 0
+    acted: tuple[str, ...] = ()  # vessels given way to in this encounter: no stand-on after
 
 
 @dataclass(frozen=True)
@@ -91,6 +92,26 @@ def _margin(c: TrafficContact, x: float, y: float, ux: float, uy: float, require
     return cpa - required_m
 
 
+def _track_crossing(c: TrafficContact, x: float, y: float, ux: float, uy: float,
+                    p: SeamanshipParams) -> float | None:
+    """How far the vessel has gone past the point where we cross its track on velocity u,
+    along its track (> 0: we cross astern of it, < 0: ahead of its bow), or None when we do
+    not cross it within the horizon (parallel, moving away, or a vessel without a course)."""
+    speed = c.speed_mps
+    if speed < p.slow_contact_mps:
+        return None
+    tx, ty = c.vx_mps / speed, c.vy_mps / speed
+    dx, dy = x - c.x_m, y - c.y_m
+    side = -ty * dx + tx * dy  # our offset across its track
+    rate = -ty * ux + tx * uy  # how fast that offset changes (its own motion is along it)
+    if abs(rate) < 1e-9 or side * rate >= 0.0:
+        return None
+    t = -side / rate
+    if t > p.horizon_s:
+        return None
+    return tx * (c.vx_mps - ux) * t + ty * (c.vy_mps - uy) * t - (tx * dx + ty * dy)
+
+
 def _required_m(c: TrafficContact, trigger: bool, p: SeamanshipParams) -> float:
     return c.half_diagonal_m + (p.cpa_clear_m if trigger else p.safety_margin_m)
 
@@ -104,7 +125,9 @@ def _gives_way(c: TrafficContact) -> bool:
 
 
 def _port_forbidden(c: TrafficContact, x: float, y: float, heading: float) -> bool:
-    """A turn to port would break the rules for this vessel."""
+    """A turn to port would break the rules for this vessel (one we have an encounter with)."""
+    if c.situation == "safe":
+        return False
     brg = _bearing(c, x, y, heading)
     if c.situation != "overtaking" and -_ABAFT_BEAM_RAD < brg < 0.0:
         return True  # forward of the beam on our starboard side (rules 15, 16)
@@ -143,30 +166,60 @@ def _velocity(c: _Candidate, base: float) -> tuple[float, float, float]:
     return course, c.speed_mps * math.cos(course), c.speed_mps * math.sin(course)
 
 
+def _trigger_margin(c: TrafficContact, x: float, y: float, ux: float, uy: float,
+                    required_m: float, p: SeamanshipParams) -> float:
+    """The margin to a vessel we act for: its CPA margin, and for a crossing vessel never
+    across its bow (rule 15: avoid crossing ahead; the stand-on vessel acting alone too)."""
+    margin = _margin(c, x, y, ux, uy, required_m, p)
+    if c.situation.startswith("crossing"):
+        past = _track_crossing(c, x, y, ux, uy, p)
+        if past is not None and past < required_m:
+            margin = min(margin, past - required_m)
+    return margin
+
+
 def _worst(contacts: tuple[TrafficContact, ...], triggers: set[str], x: float, y: float,
            ux: float, uy: float, p: SeamanshipParams) -> float:
-    return min((_margin(c, x, y, ux, uy, _required_m(c, c.contact_id in triggers, p), p)
-                for c in contacts), default=math.inf)
+    worst = math.inf
+    for c in contacts:
+        if c.contact_id in triggers:
+            m = _trigger_margin(c, x, y, ux, uy, _required_m(c, True, p), p)
+        else:
+            m = _margin(c, x, y, ux, uy, _required_m(c, False, p), p)
+        worst = min(worst, m)
+    return worst
 
 
 def _is_trigger(c: TrafficContact, x: float, y: float, gx: float, gy: float, engaged: bool,
                 own_v: tuple[float, float], p: SeamanshipParams) -> bool:
-    """Must we act for this vessel? On the goal course at cruise speed it would come too close
-    (or we shadow it now). An engaged vessel stays a trigger until clear by `resume_extra_m`."""
+    """Must we act for this vessel? A give-way vessel whose CPA on the goal course at cruise
+    speed would be too close within `action_tcpa_s`, or any vessel we shadow now (near-zero
+    relative speed inside the clear CPA). An engaged vessel stays a trigger until the goal
+    course clears it by `resume_extra_m` more (and we no longer shadow it)."""
     if c.speed_mps < p.slow_contact_mps:
         return False  # charted like an island: the field steers round it
-    extra = p.resume_extra_m if engaged else 0.0
-    required = _required_m(c, True, p) + extra
+    required = _required_m(c, True, p)
     px, py = c.x_m - x, c.y_m - y
+    range_m = math.hypot(px, py)
     _, _, rel_now = _cpa_tcpa(px, py, c.vx_mps - own_v[0], c.vy_mps - own_v[1])
-    shadowing = rel_now < p.shadow_rel_speed_mps and math.hypot(px, py) < required
-    if shadowing:
-        return True
+    if engaged:
+        shadowing = rel_now < 2.0 * p.shadow_rel_speed_mps and range_m < required
+        if shadowing:
+            return True
+        if _margin(c, x, y, gx, gy, required + p.resume_extra_m, p) >= 0.0:
+            return False  # the goal course clears it by the resume margin
+        # ... or it passes at the clear CPA, astern of the vessel: resume and pass astern.
+        past = _track_crossing(c, x, y, gx, gy, p)
+        astern = past is not None and past >= required and c.situation != "head_on"
+        band = required + 0.5 * p.resume_extra_m  # half the resume margin: still a hysteresis
+        return not (astern and _margin(c, x, y, gx, gy, band, p) >= 0.0)
+    if rel_now < p.shadow_rel_speed_mps and range_m < required:
+        return True  # shadowing: the CPA says nothing, the range is what we will keep
     if not _gives_way(c):
         return False
     cpa, tcpa, rel = _cpa_tcpa(px, py, c.vx_mps - gx, c.vy_mps - gy)
     if rel < p.shadow_rel_speed_mps:
-        return math.hypot(px, py) < required
+        return range_m < required
     return 0.0 <= tcpa <= p.action_tcpa_s and cpa < required
 
 
@@ -185,8 +238,11 @@ def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     held = set(memory.engaged)
     triggers = [c for c in traffic.contacts
                 if _is_trigger(c, x_m, y_m, gx, gy, c.contact_id in held, own_v, p)]
+    present = {c.contact_id for c in traffic.contacts}
+    acted = tuple(i for i in memory.acted if i in present)
     if not triggers:
-        return _stand_on(x_m, y_m, heading_enu_rad, speed_mps, traffic), SeamanshipMemory()
+        advice = _stand_on(x_m, y_m, heading_enu_rad, speed_mps, traffic, set(acted))
+        return advice, SeamanshipMemory(acted=acted)
 
     ids = {c.contact_id for c in triggers}
     fresh = not (held & ids)
@@ -198,17 +254,13 @@ def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
         side = STARBOARD
     both = port_ok and len(set(signs)) > 1
     options = _candidates(side, both, p, cruise_speed_mps, min_speed_mps)
-    start = 0 if fresh else min(memory.level, len(options) - 1)
-    chosen, best, best_margin = None, start, -math.inf
-    for i in range(start, len(options)):
-        _, ux, uy = _velocity(options[i], base)
-        worst = _worst(traffic.contacts, ids, x_m, y_m, ux, uy, p)
-        if worst >= 0.0:
-            chosen = i
-            break
-        if worst > best_margin + 1e-9:
-            best, best_margin = i, worst
-    index = chosen if chosen is not None else best
+    margins = []
+    for cand in options:
+        _, ux, uy = _velocity(cand, base)
+        margins.append(_worst(traffic.contacts, ids, x_m, y_m, ux, uy, p))
+    index, cleared = _choose(margins, None if fresh else min(memory.level, len(options) - 1),
+                             p.relax_margin_m)
+    chosen = index if cleared else None
     cand = options[index]
     course, _, _ = _velocity(cand, base)
     names = ", ".join(sorted(ids))
@@ -218,15 +270,38 @@ def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
               f"{side_word} at {cand.speed_mps:.1f} m/s ({verdict})")
     advice = Advice("give_way", course, cand.speed_mps, False, tuple(sorted(ids)), reason,
                     cand.side * cand.alteration_rad)
-    return advice, SeamanshipMemory(tuple(sorted(ids)), base, index)
+    acted = tuple(sorted(set(acted) | ids))
+    return advice, SeamanshipMemory(tuple(sorted(ids)), base, index, acted)
 
 
-def _stand_on(x: float, y: float, heading: float, speed: float, traffic: Traffic) -> Advice:
-    """Rule 17(a): keep course and speed while a vessel that must give way to us approaches."""
+def _choose(margins: list[float], held: int | None, relax_m: float) -> tuple[int, bool]:
+    """(index, clears) of the action: the first that clears; while one is held, it is kept
+    as long as it clears, unless a milder one clears by `relax_m` (hysteresis: the action
+    eases only when it clearly can, so it does not swing from cycle to cycle)."""
+    feasible = [i for i, m in enumerate(margins) if m >= 0.0]
+    if held is not None:
+        for i in range(held):
+            if margins[i] >= relax_m:
+                return i, True
+        if margins[held] >= 0.0:
+            return held, True
+        later = [i for i in feasible if i > held]
+        if later:
+            return later[0], True
+    if feasible:
+        return feasible[0], True
+    return max(range(len(margins)), key=lambda i: (margins[i], -i)), False
+
+
+def _stand_on(x: float, y: float, heading: float, speed: float, traffic: Traffic,
+              acted: set[str]) -> Advice:
+    """Rule 17(a): keep course and speed while a vessel that must give way to us approaches
+    (not one we have already manoeuvred for: that encounter is ours to finish)."""
     p = traffic.params
     own_vx, own_vy = speed * math.cos(heading), speed * math.sin(heading)
     for c in traffic.contacts:
-        if c.role != "stand_on" or c.imminent or c.speed_mps < p.slow_contact_mps:
+        if (c.role != "stand_on" or c.imminent or c.speed_mps < p.slow_contact_mps
+                or c.contact_id in acted):
             continue
         _, tcpa, rel = _cpa_tcpa(c.x_m - x, c.y_m - y, c.vx_mps - own_vx, c.vy_mps - own_vy)
         if rel < p.shadow_rel_speed_mps or not 0.0 <= tcpa <= p.horizon_s:

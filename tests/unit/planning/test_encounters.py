@@ -232,9 +232,15 @@ def test_crossing_from_port_stands_on(stand_on: Run) -> None:
     assert stand_on.min_hull_distance_m() >= MARGIN_M
 
 
-def test_stand_on_without_give_way_acts_when_imminent() -> None:
-    """The same contact not giving way: rule 17(b), and a turn to starboard (17(c))."""
-    run = simulate(OwnShip(0, 0, NORTH, 2.0), Goal(0, 500), [Vessel("a", -242, 280, EAST, 3.0)])
+@pytest.mark.parametrize("seamanship", [False, True])
+def test_stand_on_without_give_way_acts_when_imminent(seamanship: bool) -> None:
+    """The same contact not giving way: rule 17(b), and a turn to starboard (17(c)).
+
+    The paper's field lets it pass down our port side; the seamanship layer slows as well
+    and lets it cross ahead, passing astern of it (never across its bow)."""
+    moving = MovingParams(seamanship=seamanship)
+    run = simulate(OwnShip(0, 0, NORTH, 2.0), Goal(0, 500), [Vessel("a", -242, 280, EAST, 3.0)],
+                   moving=moving)
     assert run.reached
     decisions = run.decisions["a"]
     first_active = next(i for i, (*_, active) in enumerate(decisions) if active)
@@ -247,7 +253,14 @@ def test_stand_on_without_give_way_acts_when_imminent() -> None:
     first_turn = int(np.flatnonzero(np.abs(deviation_deg) > 1.0)[0])
     assert deviation_deg[first_turn] < 0.0  # the action is a turn to starboard (rule 17(c))
     assert deviation_deg.min() < -15.0
-    assert run.bearing_rad("a", run.closest_step("a")) > 0.0  # it passes on our port side
+    closest = run.closest_step("a")
+    if seamanship:
+        on_port = [k for k in range(closest) if run.bearing_rad("a", k) > 0.0]
+        assert deviation_deg[on_port].max() < 1.0  # no port turn while it is on our port side
+        # It crossed ahead: we were still south of its track (y 280) when it passed.
+        assert run.own_xy_m[closest][1] < 280.0 - MARGIN_M
+    else:
+        assert run.bearing_rad("a", closest) > 0.0  # it passes on our port side
     assert run.min_hull_distance_m() >= MARGIN_M
 
 
