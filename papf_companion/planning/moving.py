@@ -123,7 +123,8 @@ class MovingParams:
     min_alteration_deg: float = 30.0  # the least alteration of course (rule 8: apparent)
     max_alteration_deg: float = 90.0
     shadow_rel_speed_mps: float = 0.4  # slower relative motion inside the clear CPA: shadowing
-    slow_contact_mps: float = 0.5  # slower vessels are avoided like islands (no COLREGs)
+    slow_contact_mps: float = 1.0  # slower vessels are avoided like islands (no COLREGs)
+    slow_sweep_s: float = 60.0  # ... on their footprint swept along this much of their track
 
     def seamanship_params(self) -> SeamanshipParams:
         """The seamanship layer's view of these parameters."""
@@ -155,7 +156,7 @@ class MovingParams:
         for name in ("horizon_s", "cpa_threshold_m", "imminent_tcpa_s", "imminent_cpa_m"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"moving parameter {name} must be > 0, got {getattr(self, name)}")
-        for name in ("cpa_clear_m", "action_tcpa_s", "shadow_rel_speed_mps"):
+        for name in ("cpa_clear_m", "action_tcpa_s", "shadow_rel_speed_mps", "slow_sweep_s"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"moving parameter {name} must be > 0, got {getattr(self, name)}")
         if not 0.0 < self.min_alteration_deg <= self.max_alteration_deg <= 150.0:
@@ -401,7 +402,7 @@ def moving_obstacles(
         # The manoeuvres come from the seamanship layer; the predictive field is kept only
         # for vessels too slow to have a course, on their footprints now, as on an island.
         slow = [r for r in rows if r.contact.speed_mps < params.slow_contact_mps]
-        predicted = _footprints(slow, params.safety_margin_m) if slow else ObstacleSet([])
+        predicted = _swept(slow, params) if slow else ObstacleSet([])
         traffic = _traffic(rows, params)
         predicted.traffic = traffic  # type: ignore[attr-defined]
     else:
@@ -409,6 +410,18 @@ def moving_obstacles(
     encounters = tuple(_encounter(r, i in active) for i, r in enumerate(rows))
     kept = tuple(r.decision for r in rows if r.decision is not None)
     return MovingPicture(current, predicted, encounters, traffic), EncounterMemory(kept)
+
+
+def _swept(rows: list[_Row], params: MovingParams) -> ObstacleSet:
+    """Slow vessels' footprints now, swept along `slow_sweep_s` of their track: where they
+    will be while we pass, for the predictive field as on an island."""
+    corners = np.array([_corner_points(r.contact.x_m, r.contact.y_m, r.orientation_enu_rad,
+                                       r.contact.length_m, r.contact.beam_m,
+                                       params.safety_margin_m) for r in rows])
+    sweep = np.array([(r.contact.vx_mps * params.slow_sweep_s,
+                       r.contact.vy_mps * params.slow_sweep_s) for r in rows])
+    polygons = keep_out_polygons(corners, sweep)
+    return ObstacleSet.from_valid(polygons, [r.contact.contact_id for r in rows])
 
 
 def _traffic(rows: list[_Row], params: MovingParams) -> Traffic:

@@ -32,6 +32,7 @@ from papf_companion.planning.limits import (
 )
 from papf_companion.planning.obstacles import ObstacleSet
 from papf_companion.planning.params import PlannerParams
+from papf_companion.planning.route import route_length_m, route_step
 from papf_companion.planning.seamanship import Advice, SeamanshipMemory, advise
 from papf_companion.planning.traffic import Traffic
 
@@ -104,6 +105,7 @@ class PlannerMemory:
     best_goal_distance_m: float = math.inf
     steps_without_progress: int = 0
     seamanship: SeamanshipMemory | None = None
+    route: tuple[tuple[float, float], ...] = ()  # waypoints round large, slow hulls
 
 
 @dataclass(frozen=True)
@@ -278,13 +280,26 @@ def plan(
     if goal_distance <= goal.acceptance_radius_m:
         return _hold(Status.REACHED, "goal reached", own, **where), PlannerMemory()
 
-    # Seamanship: a give-way or stand-on manoeuvre turns the attraction onto its course.
     traffic = inputs.traffic_of()
+    seamanship_on = traffic is not None and traffic.params.enabled
+    # A route round large, slow hulls, once the field makes no progress among them.
+    route = memory.route if memory.goal_xy_m == g else ()
+    if seamanship_on:
+        assert traffic is not None
+        route, blocked = route_step(q, g, route, memory.steps_without_progress, obstacles,
+                                    moving, traffic, params)
+        if blocked:
+            return _hold(Status.STALLED, blocked, own, **where), memory
+    g_field = route[0] if route else g  # the field steers for the next waypoint
+    progress_distance = route_length_m(q, route) if route else goal_distance
+    # Seamanship: a give-way or stand-on manoeuvre turns the attraction onto its course.
     advice, sea_memory = Advice(), None
-    if traffic is not None and traffic.params.enabled:
+    if seamanship_on:
+        assert traffic is not None
         advice, sea_memory = advise(
-            own.x_m, own.y_m, own.heading_enu_rad, own.speed_mps, g, traffic,
+            own.x_m, own.y_m, own.heading_enu_rad, own.speed_mps, g_field, traffic,
             params.cruise_speed_mps, params.min_speed_mps, memory.seamanship)
+    g = g_field
     # Attractive + repulsive (eqs 1-4) -> ideal heading theta_v.
     f_att = fields.attractive_force_xy(q, g, params.k_att, params.d_goal_parabolic_m)
     if advice.course_enu_rad is not None:
@@ -360,14 +375,16 @@ def plan(
 
     # Progress watchdog: no approach by stall_progress_m within the window -> stalled.
     # Manoeuvring for traffic is not a local minimum: the watchdog starts afresh after it.
-    if memory.goal_xy_m == g and not advice.action:
+    # On a route, progress is measured along the route that is left.
+    g = (goal.x_m, goal.y_m)
+    if memory.goal_xy_m == g and not advice.action and route == memory.route:
         best, idle = memory.best_goal_distance_m, memory.steps_without_progress
-    else:  # a new goal starts the watchdog afresh
+    else:  # a new goal (or route) starts the watchdog afresh
         best, idle = math.inf, 0
-    if goal_distance < best - params.stall_progress_m:
-        memory = PlannerMemory(g, goal_distance, 0, sea_memory)
+    if progress_distance < best - params.stall_progress_m:
+        memory = PlannerMemory(g, progress_distance, 0, sea_memory, route)
     else:
-        memory = PlannerMemory(g, best, idle + 1, sea_memory)
+        memory = PlannerMemory(g, best, idle + 1, sea_memory, route)
     if memory.steps_without_progress >= params.stall_window_steps:
         reason = f"no progress toward the goal for {params.stall_window_s:.0f} s: local minimum"
         return _hold(Status.STALLED, reason, own, **where, **terms), memory
