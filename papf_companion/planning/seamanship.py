@@ -206,6 +206,9 @@ def _is_trigger(c: TrafficContact, x: float, y: float, gx: float, gy: float, eng
         shadowing = rel_now < 2.0 * p.shadow_rel_speed_mps and range_m < required
         if shadowing:
             return True
+        if c.situation == "head_on":  # rule 8(d): held until it is finally past
+            _, tcpa_goal, _ = _cpa_tcpa(px, py, c.vx_mps - gx, c.vy_mps - gy)
+            return 0.0 < tcpa_goal < math.inf and range_m > required - p.cpa_clear_m
         if _margin(c, x, y, gx, gy, required + p.resume_extra_m, p) >= 0.0:
             return False  # the goal course clears it by the resume margin
         # ... or it passes at the clear CPA, astern of the vessel: resume and pass astern.

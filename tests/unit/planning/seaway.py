@@ -140,7 +140,7 @@ def sail(own: OwnShip, goal: Goal, ships: list[Ship], moving: MovingParams,
     reasons: list[str] = []
     status = Status.OK
     k = 0
-    for k in range(max_steps):
+    for k in range(max_steps):  # noqa: B007 (k is the step count after the loop)
         point = shapely.Point(own.x_m, own.y_m)
         for s in ships:
             dist[s.cid].append(s.hull().distance(point))
