@@ -123,7 +123,7 @@ class MovingParams:
     min_alteration_deg: float = 30.0  # the least alteration of course (rule 8: apparent)
     max_alteration_deg: float = 90.0
     shadow_rel_speed_mps: float = 0.4  # slower relative motion inside the clear CPA: shadowing
-    slow_contact_mps: float = 1.0  # slower vessels are avoided like islands (no COLREGs)
+    slow_contact_mps: float = 0.5  # slower vessels are avoided like islands (no COLREGs)
     slow_sweep_s: float = 60.0  # ... on their footprint swept along this much of their track
 
     def seamanship_params(self) -> SeamanshipParams:

@@ -27,7 +27,7 @@ class SeamanshipParams:
     alteration_step_rad: float = math.radians(10.0)
     relax_margin_m: float = 20.0  # a milder action replaces the held one when it clears by this
     shadow_rel_speed_mps: float = 0.4  # slower relative motion within the clear CPA: shadowing
-    slow_contact_mps: float = 1.0  # slower contacts are charted like islands (no COLREGs sweep)
+    slow_contact_mps: float = 0.5  # slower contacts are charted like islands (no COLREGs sweep)
 
 
 @dataclass(frozen=True)
