@@ -82,9 +82,11 @@ def test_stand_on_vessel_that_never_gives_way_is_passed_without_a_stop(tmp_path:
         if v["x_m"] < s["own"]["x_m"] - 20.0 and s["own"]["speed_mps"] >= 1.0:
             assert off_course_deg(s) > -5.0, f"turned to port at t={s['t_s']}"
     # The paper's prediction in the same water: it does not get through cleanly.
+    # The paper's prediction in the same water chatters (26 reversals when measured) and
+    # passes closer.
     paper = voyage(tmp_path / "paper", scenario, contacts={"seamanship": False})
-    reached = bool(paper.events_of("finished"))
-    assert not reached or min_vessel_distance_m(paper) < min_vessel_distance_m(result)
+    assert heading_reversals(paper) > MAX_REVERSALS_PER_ENCOUNTER
+    assert min_vessel_distance_m(paper) < min_vessel_distance_m(result)
 
 
 def test_shadowing_vessel_slow_down_and_pass_astern(tmp_path: Path) -> None:
