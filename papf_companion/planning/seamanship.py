@@ -14,10 +14,11 @@ a speed to keep below:
   we stand on for as well), judged on constant velocities from now. Course first, then slower,
   then stopped: speed is an avoidance action when no heading within the limit opens the CPA,
   when the vessels ask for turns to both sides, or when we shadow one (near-zero relative
-  speed inside the clear CPA, where the CPA says nothing). The chosen action only ever grows
-  during an engagement (a ratchet: one substantial action, no sequence of small ones, no
-  chatter); the engagement ends when the goal course at cruise speed clears every trigger by
-  `resume_extra_m` more.
+  speed inside the clear CPA, where the CPA says nothing). The chosen action is held while it
+  clears and grows when it no longer does; it eases only when a milder one clears by
+  `relax_margin_m` (one substantial action, no sequence of small ones, no chatter). The
+  engagement ends when the goal course at cruise speed clears every trigger by
+  `resume_extra_m` more, or passes astern of it by half that (a head-on vessel: once past).
 * Never to port for a vessel forward of our beam on our starboard side (unless we overtake
   it), nor for a stand-on vessel on our port side when we act alone (rule 17(c)).
 * Stand on (rule 17): with a stand-on encounter in force and no vessel to give way to, keep
