@@ -110,7 +110,8 @@ class Run:
         return {s for s, _, _, _ in self.decisions[cid] if s is not Situation.SAFE}
 
 
-def simulate(own: OwnShip, goal: Goal, vessels: list[Vessel], max_steps: int = 2000) -> Run:
+def simulate(own: OwnShip, goal: Goal, vessels: list[Vessel], max_steps: int = 2000,
+             moving: MovingParams = MOVING) -> Run:
     memory: EncounterMemory | None = None
     planner_memory = PlannerMemory()
     xy, headings = [(own.x_m, own.y_m)], [own.heading_enu_rad]
@@ -128,7 +129,7 @@ def simulate(own: OwnShip, goal: Goal, vessels: list[Vessel], max_steps: int = 2
             own.speed_mps * math.sin(own.heading_enu_rad),
         )
         picture, memory = moving_obstacles(
-            own, velocity, [v.track() for v in vessels], MOVING, memory
+            own, velocity, [v.track() for v in vessels], moving, memory
         )
         for e in picture.encounters:
             decisions[e.contact_id].append((e.situation, e.role, e.pass_side, e.active))
@@ -231,9 +232,15 @@ def test_crossing_from_port_stands_on(stand_on: Run) -> None:
     assert stand_on.min_hull_distance_m() >= MARGIN_M
 
 
-def test_stand_on_without_give_way_acts_when_imminent() -> None:
-    """The same contact not giving way: rule 17(b), and a turn to starboard (17(c))."""
-    run = simulate(OwnShip(0, 0, NORTH, 2.0), Goal(0, 500), [Vessel("a", -242, 280, EAST, 3.0)])
+@pytest.mark.parametrize("seamanship", [False, True])
+def test_stand_on_without_give_way_acts_when_imminent(seamanship: bool) -> None:
+    """The same contact not giving way: rule 17(b), and a turn to starboard (17(c)).
+
+    The paper's field lets it pass down our port side; the seamanship layer slows as well
+    and lets it cross ahead, passing astern of it (never across its bow)."""
+    moving = MovingParams(seamanship=seamanship)
+    run = simulate(OwnShip(0, 0, NORTH, 2.0), Goal(0, 500), [Vessel("a", -242, 280, EAST, 3.0)],
+                   moving=moving)
     assert run.reached
     decisions = run.decisions["a"]
     first_active = next(i for i, (*_, active) in enumerate(decisions) if active)
@@ -246,7 +253,14 @@ def test_stand_on_without_give_way_acts_when_imminent() -> None:
     first_turn = int(np.flatnonzero(np.abs(deviation_deg) > 1.0)[0])
     assert deviation_deg[first_turn] < 0.0  # the action is a turn to starboard (rule 17(c))
     assert deviation_deg.min() < -15.0
-    assert run.bearing_rad("a", run.closest_step("a")) > 0.0  # it passes on our port side
+    closest = run.closest_step("a")
+    if seamanship:
+        on_port = [k for k in range(closest) if run.bearing_rad("a", k) > 0.0]
+        assert deviation_deg[on_port].max() < 1.0  # no port turn while it is on our port side
+        # It crossed ahead: we were still south of its track (y 280) when it passed.
+        assert run.own_xy_m[closest][1] < 280.0 - MARGIN_M
+    else:
+        assert run.bearing_rad("a", closest) > 0.0  # it passes on our port side
     assert run.min_hull_distance_m() >= MARGIN_M
 
 
@@ -275,21 +289,28 @@ def test_overtaking_a_slower_vessel_passes_it_with_clearance() -> None:
 # --- three vessels ----------------------------------------------------------------------------
 
 
-def test_three_vessels_no_collision_no_side_flips() -> None:
-    """Head-on, crossing from starboard, and a fast overtaker that does not keep clear."""
+@pytest.mark.parametrize("seamanship", [False, True])
+def test_three_vessels_no_collision_no_side_flips(seamanship: bool) -> None:
+    """Head-on, crossing from starboard, and a fast overtaker that does not keep clear.
+
+    With the seamanship layer the early alteration for the head-on vessel already opens the
+    crossing vessel's CPA, so that one may never become an encounter at all."""
     vessels = [
         Vessel("head_on", 520, 5, WEST, 3.0),
         Vessel("starboard", 260, -260, NORTH, 3.0),
         Vessel("overtaker", -100, -30, EAST, 6.0),
     ]
-    run = simulate(OwnShip(0, 0, EAST, 2.0), Goal(700, 0), vessels)
+    moving = MovingParams(seamanship=seamanship)
+    run = simulate(OwnShip(0, 0, EAST, 2.0), Goal(700, 0), vessels, moving=moving)
     assert run.reached
     assert run.min_hull_distance_m() >= MARGIN_M
     for v in vessels:
-        assert len(run.situations(v.cid)) == 1, v.cid
-        assert len(run.sides(v.cid)) == 1, v.cid  # chosen once, never flipped
+        if v.cid != "starboard" or not seamanship:
+            assert len(run.situations(v.cid)) == 1, v.cid
+        assert len(run.situations(v.cid)) <= 1, v.cid
+        assert len(run.sides(v.cid)) <= 1, v.cid  # chosen once, never flipped
     assert run.situations("head_on") == {Situation.HEAD_ON}
-    assert run.situations("starboard") == {Situation.CROSSING_GIVE_WAY}
+    assert run.situations("starboard") <= {Situation.CROSSING_GIVE_WAY}
     assert run.situations("overtaker") == {Situation.OVERTAKEN}
     assert run.sides("overtaker") == {PassSide.STARBOARD}  # imminent: away from its side
 
