@@ -331,6 +331,38 @@ def forward_speed(track: Track, heading: HeadingSeries) -> np.ndarray:
     return track.v_east_mps * np.cos(h) + track.v_north_mps * np.sin(h)
 
 
+def position_spans(
+    targets: Sequence[Target], guided_until: Callable[[float], float | None],
+) -> list[tuple[float, float]]:
+    """When a position target is in force: from it to the next target or the end of GUIDED.
+
+    ArduRover drives to a position target until it gets there or gets another target; no
+    GUID_TIMEOUT applies.
+    """
+    out: list[tuple[float, float]] = []
+    for i, tg in enumerate(targets):
+        until = guided_until(tg.t_s)
+        if tg.kind != "position" or until is None:
+            continue
+        end = min(until, targets[i + 1].t_s) if i + 1 < len(targets) else until
+        if out and abs(out[-1][1] - tg.t_s) <= 1e-6:
+            out[-1] = (out[-1][0], end)
+        elif end > tg.t_s:
+            out.append((tg.t_s, end))
+    return out
+
+
+def clip_holds(hold_list: Sequence[Hold], spans: Sequence[tuple[float, float]]) -> list[Hold]:
+    """The parts of each hold inside the spans."""
+    out: list[Hold] = []
+    for h in hold_list:
+        for lo, hi in spans:
+            start, end = max(h.start_t_s, lo), min(h.end_t_s, hi)
+            if end > start:
+                out.append(Hold(start, end, h.value))
+    return out
+
+
 def nav_heading_field(nco: Sequence[Any]) -> str:
     """nav_bearing, unless it is almost always 0 (ArduRover leaves it so): then target_bearing."""
     zero = sum(1 for m in nco if m.nav_bearing == 0)

@@ -34,7 +34,7 @@ from papf_companion.analysis.safety import (
     obstacle_clearances,
 )
 from papf_companion.analysis.timebase import TIMED_TYPES, TimeBase, build_timebase
-from papf_companion.analysis.tlog import BAD_PREFIX, TlogScan, type_name
+from papf_companion.analysis.tlog import BAD_PREFIX, TlogScan, decoded_share, type_name
 from papf_companion.analysis.track import (
     HeadingSeries,
     Track,
@@ -61,6 +61,8 @@ GUIDED_TIMEOUT_TEXT = "target not received"
 IMPLAUSIBLE_WALL_S = 86400.0
 DAMAGED_SHARE = 0.1
 """Up to this share of stamps off the rest is damage; more is the clock itself being set."""
+LOW_DECODED_SHARE = 0.5
+"""Under this share of the bytes in good frames, the log is listed as mostly undecodable."""
 EARLIEST_WALL_S = 946_684_800.0
 """2000-01-01 UTC: a tlog stamped before it came from a ground station whose clock was unset."""
 GUIDED_TARGETS = "guided targets"
@@ -211,18 +213,46 @@ def _scan_problems(scan: TlogScan, problems: _Problems) -> dict[str, Any]:
     }
 
 
+def _plausible(walls: np.ndarray) -> np.ndarray:
+    """Stamps within a day of the longest run (in log order) without a step of a day."""
+    ok = np.ones(walls.size, dtype=bool)
+    breaks = np.flatnonzero(np.abs(np.diff(walls)) > IMPLAUSIBLE_WALL_S)
+    if breaks.size:
+        edges = np.concatenate(([0], breaks + 1, [walls.size]))
+        k = int(np.argmax(np.diff(edges)))
+        level = float(np.median(walls[edges[k] : edges[k + 1]]))
+        ok = np.abs(walls - level) <= IMPLAUSIBLE_WALL_S
+    return ok
+
+
 def _off_the_main_run(walls: np.ndarray) -> int:
     """Stamps more than a day from the longest run (in log order) without such a step."""
-    breaks = np.flatnonzero(np.abs(np.diff(walls)) > IMPLAUSIBLE_WALL_S)
-    if breaks.size == 0:
-        return 0
-    edges = np.concatenate(([0], breaks + 1, [walls.size]))
-    k = int(np.argmax(np.diff(edges)))
-    level = float(np.median(walls[edges[k] : edges[k + 1]]))
-    return int((np.abs(walls - level) > IMPLAUSIBLE_WALL_S).sum())
+    return int((~_plausible(walls)).sum())
 
 
-def _clock_problems(tb: TimeBase, walls: np.ndarray, problems: _Problems) -> None:
+def wall_span(scan: TlogScan, walls: np.ndarray, damaged: bool) -> tuple[float | None,
+                                                                         float | None]:
+    """The tlog's first and last stamp, from plausible stamps only when some are damaged.
+
+    The scan's own first and last stamps (of every good record) are used when they are
+    plausible; a damaged one (year 2589) gives way to the first or last plausible decoded one.
+    """
+    first, last = scan.first_tlog_s, scan.last_tlog_s
+    if not damaged or walls.size == 0:
+        return first, last
+    ok = _plausible(walls)
+    good = walls[ok]
+    if good.size == 0:
+        return first, last
+    level_lo, level_hi = float(good.min()), float(good.max())
+
+    def near(v: float | None) -> bool:
+        return v is not None and level_lo - IMPLAUSIBLE_WALL_S <= v <= level_hi + IMPLAUSIBLE_WALL_S
+
+    return (first if near(first) else float(good[0]), last if near(last) else float(good[-1]))
+
+
+def _clock_problems(tb: TimeBase, walls: np.ndarray, problems: _Problems) -> bool:
     """What checking the vehicle clock and the tlog's wall clock against each other found."""
     if not tb.vehicle_clock:
         problems.add("no_vehicle_clock", "no message carries the vehicle's time_boot_ms: times "
@@ -246,17 +276,25 @@ def _clock_problems(tb: TimeBase, walls: np.ndarray, problems: _Problems) -> Non
                      f"did not (largest {big.wall_s:+.1f} s against {big.vehicle_s:.1f} s of "
                      "vehicle time: the ground station's clock was set); not counted as link "
                      "silence", len(tb.wall_steps))
+    if tb.resent:
+        problems.add("vehicle_clock_resent", "the vehicle's messages whose time_boot_ms went "
+                     "back to times already logged while the wall clock ran on (a block sent "
+                     "again, or out of order): left out of the clock, the track, the heading and "
+                     "the figures", tb.resent)
+    damaged = False
     if walls.size:
         odd = _off_the_main_run(walls)
         if odd and (odd <= DAMAGED_SHARE * walls.size or not tb.wall_steps):
+            damaged = True
             problems.add("implausible_timestamps", "tlog timestamps more than a day from the "
                          "rest (damage, or a clock set while logging); vehicle time is used "
-                         "instead", odd)
+                         "instead, and the wall times are the plausible stamps'", odd)
         early = int((walls < EARLIEST_WALL_S).sum())
         if early:
             problems.add("wall_clock_unset", "tlog timestamps before 2000 (the ground "
                          "station's clock was not set, or the stamps are not Unix time): wall "
                          "times, link gaps and the start date are unreliable", early)
+    return damaged
 
 
 def _link_doc(link: LinkReport, threshold_s: float) -> dict[str, Any]:
@@ -325,12 +363,23 @@ def _guided(scan: TlogScan, tb: TimeBase, vehicle: Vehicle | None, modes: list[S
                            gd.SPEED_SAME_MPS, angular=False)
         kinds = Counter(tg.kind for tg in targets)
         outside = sum(1 for tg in targets if in_guided(tg.t_s) is None)
+        nco = _from(vehicle, scan.of("NAV_CONTROLLER_OUTPUT"))
+        source = "targets"
+        if kinds.get("position") and nco:
+            # A position target is a "go to": the autopilot steers for it, and its bearing to
+            # the point (NAV_CONTROLLER_OUTPUT) is the heading command while it is in force.
+            nav_field = gd.nav_heading_field(nco)
+            going = gd.position_spans(targets, in_guided)
+            nav = gd.clip_holds(gd.nav_holds(nco, tb.at(nco), in_guided, nav_field), going)
+            if nav:
+                h_holds = sorted([*h_holds, *nav], key=lambda h: h.start_t_s)
+                source = f"targets; NAV_CONTROLLER_OUTPUT.{nav_field} for position targets"
         if msgs["SET_ATTITUDE_TARGET"] and not wp:
             problems.add("wp_speed_unknown", "SET_ATTITUDE_TARGET thrust is a share of WP_SPEED "
                          "and the log has no PARAM_VALUE for it: commanded speed unknown", None)
         doc: dict[str, Any] = {
             "command": GUIDED_TARGETS,
-            "source": "targets",
+            "source": source,
             "targets_by_type": {k: len(v) for k, v in msgs.items() if v},
             "targets_by_kind": dict(kinds),
             "targets_outside_guided": outside,
@@ -381,13 +430,19 @@ def analyze(
     tb = build_timebase(timed, everything)
     walls = np.array([m._timestamp for m in sorted(everything, key=lambda m: m._index)
                       if m._timestamp is not None], dtype=float)
-    _clock_problems(tb, walls, problems)
+    damaged_stamps = _clock_problems(tb, walls, problems)
+    wall_first, wall_last = wall_span(scan, walls, damaged_stamps)
+    share = decoded_share(scan)
+    if share < LOW_DECODED_SHARE:
+        problems.add("mostly_undecodable", f"only {share:.2%} of the file's bytes decode as good "
+                     f"MAVLink frames ({scan.message_total} messages): what decodes is analysed, "
+                     "the rest is damage", scan.message_total)
 
     vhb = _from(vehicle, heartbeats) if vehicle is not None else []
     hb_t = tb.at(vhb)
     modes = mode_spans(vhb, hb_t) if vhb else []
     armed = armed_spans(vhb, hb_t) if vhb else []
-    edges = LogEdges(scan.first_tlog_s, scan.last_tlog_s, 0, max(scan.message_total - 1, 0),
+    edges = LogEdges(wall_first, wall_last, 0, max(scan.message_total - 1, 0),
                      float(tb.at_index(np.zeros(1))[0]))
     link = link_gaps(vhb, hb_t, link_gap_s, edges, tb.wall_steps)
 
@@ -471,11 +526,11 @@ def analyze(
             "file": file_name,
             "size_bytes": scan.size_bytes,
             "messages": scan.message_total,
-            "wall_start_utc": _utc(scan.first_tlog_s),
-            "wall_end_utc": _utc(scan.last_tlog_s),
-            "wall_duration_s": (scan.last_tlog_s - scan.first_tlog_s
-                                if scan.first_tlog_s is not None and scan.last_tlog_s is not None
-                                else None),
+            "decoded_share": share,
+            "wall_start_utc": _utc(wall_first),
+            "wall_end_utc": _utc(wall_last),
+            "wall_duration_s": (wall_last - wall_first
+                                if wall_first is not None and wall_last is not None else None),
             "time_base": "vehicle time_boot_ms" if tb.vehicle_clock else "tlog wall clock",
             "start_t_s": float(t_all[0]) if t_all.size else None,
             "end_t_s": float(t_all[-1]) if t_all.size else None,

@@ -14,6 +14,9 @@ Each clock is checked against the other, because either can be wrong on its own:
 
 - an outlier, a few timed messages whose boot time leaves the others' and comes back (one
   corrupted ATTITUDE saying 46 days), is dropped: its messages are placed by log position;
+- a re-sent block, timed messages whose boot time goes back below what the clock has already
+  shown while the wall clock runs on, after which the clock carries on where it was, is
+  dropped too: placed at the newer time it arrived, its older samples would fake turn rates;
 - boot time going back for good is a reboot; going forward by more than the wall clock allows
   (at the log's rate) is a vehicle clock jump. Both continue the clock across by the wall time
   they took, so no duration swallows them;
@@ -23,8 +26,9 @@ Each clock is checked against the other, because either can be wrong on its own:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -42,6 +46,9 @@ MAX_REBOOT_WALL_S = 3600.0
 """A reboot or jump longer than this in tlog time is a damaged timestamp; it adds no time."""
 RATE_WINDOW_S = 2.0
 """The vehicle clock's rate is the median over stretches of at least this much wall time."""
+RATE_SPREAD = 2.0
+"""Stretches within this factor of the median rate are summed into the rate; the rest (a
+reboot, a jump, a wall-clock step) are left out."""
 WALL_STEP_S = 2.0
 """A wall-clock step exceeding the vehicle's step (at the log's rate) by more is a clock step."""
 SILENCE_S = 1.0
@@ -84,6 +91,18 @@ class TimeBase:
     """Wall-clock steps the vehicle clock does not show."""
     wall_s: np.ndarray | None = None
     """The timed messages' tlog stamps (None when the base is the wall clock itself)."""
+    resent: int = 0
+    """Timed messages whose boot time went back to what the clock had already shown (dropped)."""
+    dropped_index: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    """Log indices of the timed messages left out of the clock (outliers and re-sent ones),
+    sorted: their values are left out of the series too."""
+
+    def kept(self, msgs: Sequence[Any]) -> np.ndarray:
+        """Which of `msgs` the clock analysis kept (False for its outliers and re-sent ones)."""
+        if not msgs or self.dropped_index.size == 0:
+            return np.ones(len(msgs), dtype=bool)
+        idx = np.fromiter((m._index for m in msgs), dtype=float, count=len(msgs))
+        return ~np.isin(idx, self.dropped_index)
 
     def at(self, msgs: Sequence[Any]) -> np.ndarray:
         """Vehicle seconds for each message (by its `_index`, and its stamp across a silence)."""
@@ -105,7 +124,10 @@ class TimeBase:
         if self.index.size == 0:
             return np.zeros(len(idx))
         t = np.interp(idx, self.index, self.t_s)
-        if wall_s is None or self.wall_s is None or self.index.size < 2:
+        if wall_s is None or self.wall_s is None:
+            return t
+        self._beyond_ends(idx, wall_s, t)
+        if self.index.size < 2:
             return t
         b = np.clip(np.searchsorted(self.index, idx, side="right"), 1, self.index.size - 1)
         a = b - 1
@@ -117,6 +139,25 @@ class TimeBase:
             share = (wall_s[place] - wa[place]) / (wb[place] - wa[place])
             t[place] = self.t_s[a][place] + share * (self.t_s[b][place] - self.t_s[a][place])
         return t
+
+
+    def _beyond_ends(self, idx: np.ndarray, wall_s: np.ndarray, t: np.ndarray) -> None:
+        """Before the first timed message and after the last, place by the stamp's distance.
+
+        Heartbeats logged before the vehicle's first timed message (a vehicle initialising)
+        are not all at its time: they are as far before it as their stamps say, at the log's
+        rate (never before boot, never further than a plausible silence).
+        """
+        rate = self.vehicle_per_wall or 1.0
+        for side, edge in ((idx < self.index[0], 0), (idx > self.index[-1], -1)):
+            if not side.any():
+                continue
+            with np.errstate(invalid="ignore"):
+                d_wall = wall_s[side] - self.wall_s[edge]
+                ok = np.isfinite(d_wall) & (np.abs(d_wall) <= MAX_REBOOT_WALL_S)
+                ok &= d_wall <= 0.0 if edge == 0 else d_wall >= 0.0
+            placed = self.t_s[edge] + np.where(ok, d_wall, 0.0) * rate
+            t[side] = np.maximum(placed, 0.0) if edge == 0 and self.t_s[0] >= 0.0 else placed
 
 
 def _wall_base(stamped: Sequence[Any]) -> TimeBase:
@@ -138,27 +179,36 @@ def _wall_base(stamped: Sequence[Any]) -> TimeBase:
 def window_rate(boot_s: np.ndarray, wall_s: np.ndarray) -> float | None:
     """Vehicle seconds per wall second: the median over consecutive stretches of >= 2 s wall.
 
-    A median, so a reboot, a jump, an outlier or a wall-clock step spoils only the one or two
-    stretches it falls in; stretches where the vehicle clock went back are left out, and the
-    wall clock going back by more than a clock step starts the stretches afresh.
+    The stretches within a factor of two of their median rate are summed (vehicle seconds over
+    wall seconds), so a reboot, a jump, an outlier or a wall-clock step spoils only the one or
+    two stretches it falls in and is left out; stretches where the vehicle clock went back are
+    left out, and the wall clock going back by more than a clock step starts them afresh. A
+    sum, not the median: over a radio link the arrival delay grows slowly as a queue fills and
+    falls at once as it drains, so most stretches read a little slow (0.98 in a real log whose
+    span reads 1.0005) and a few fast. Stretches run between the first samples at or past a
+    fixed grid of wall times, so both ends of each are chosen alike.
     """
     ok = np.isfinite(wall_s)
     b, w = boot_s[ok], wall_s[ok]
-    ratios: list[float] = []
+    ratios: list[np.ndarray] = []
     cuts = np.flatnonzero(np.diff(w) < -WALL_STEP_S) + 1
     for lo, hi in zip(np.r_[0, cuts], np.r_[cuts, len(w)], strict=True):
         seg_w = np.maximum.accumulate(w[lo:hi])  # small reorderings do not end a stretch
-        seg_b = b[lo:hi]
-        start = 0
-        while True:
-            end = int(np.searchsorted(seg_w, seg_w[start] + RATE_WINDOW_S, side="left"))
-            if end >= len(seg_w):
-                break
-            db = float(seg_b[end] - seg_b[start])
-            if db > 0.0:
-                ratios.append(db / float(seg_w[end] - seg_w[start]))
-            start = end
-    return float(np.median(ratios)) if ratios else None
+        if seg_w.size < 2 or seg_w[-1] - seg_w[0] < RATE_WINDOW_S:
+            continue
+        grid = np.arange(seg_w[0], seg_w[-1], RATE_WINDOW_S)
+        ends = np.unique(np.searchsorted(seg_w, grid, side="left"))
+        db = np.diff(b[lo:hi][ends])
+        dw = np.diff(seg_w[ends])
+        good = (db > 0.0) & (dw >= 0.5 * RATE_WINDOW_S)
+        ratios.append(np.column_stack((db[good], dw[good])))
+    steps = np.concatenate(ratios) if ratios else np.zeros((0, 2))
+    if not steps.size:
+        return None
+    ratio = steps[:, 0] / steps[:, 1]
+    median = float(np.median(ratio))
+    usual = np.abs(np.log(ratio / median)) <= math.log(RATE_SPREAD)
+    return float(steps[usual, 0].sum() / steps[usual, 1].sum())
 
 
 def _allowed_s(d_wall_s: np.ndarray | float, rate: float) -> np.ndarray:
@@ -216,6 +266,51 @@ def drop_outliers(boot: np.ndarray, wall: np.ndarray, rate: float) -> np.ndarray
     return keep
 
 
+def drop_resent(boot: np.ndarray, wall: np.ndarray, rate: float) -> np.ndarray:
+    """Which samples to keep: runs whose boot time goes back and after which the clock resumes.
+
+    A run of samples below the highest boot time so far is re-sent (or reordered) data when the
+    first sample after it carries on from that high as the wall clock says it should; then the
+    run is dropped. Otherwise it is a reboot (the clock stays where it went) and is kept, and
+    the search starts afresh from it.
+    """
+    n = len(boot)
+    keep = np.ones(n, dtype=bool)
+    start = 0
+    while start < n - 1:
+        high = np.maximum.accumulate(boot[start:])
+        behind = np.flatnonzero(boot[start + 1 :] < high[:-1]) + start + 1
+        if behind.size == 0:
+            break
+        # Runs of consecutive behind samples: [first, last] each.
+        breaks = np.flatnonzero(np.diff(behind) > 1)
+        firsts = behind[np.r_[0, breaks + 1]]
+        lasts = behind[np.r_[breaks, behind.size - 1]]
+        rebooted = None
+        for first, last in zip(firsts.tolist(), lasts.tolist(), strict=True):
+            top = first - 1  # the high itself: the sample before a run is never behind
+            back_s = float(boot[top] - boot[first])
+            if last + 1 >= n:
+                resumed = back_s <= REBOOT_JUMP_S  # a short step back at the very end
+            else:
+                d_boot = float(boot[last + 1] - boot[top])
+                d_wall = float(wall[last + 1] - wall[top])
+                if not math.isfinite(d_wall):
+                    resumed = back_s <= REBOOT_JUMP_S
+                else:
+                    resumed = (d_boot <= float(_allowed_s(d_wall, rate))
+                               and d_boot >= 0.5 * rate * max(d_wall, 0.0) - JUMP_S)
+            if resumed:
+                keep[first : last + 1] = False
+            else:
+                rebooted = first
+                break
+        if rebooted is None:
+            break
+        start = rebooted
+    return keep
+
+
 def build_timebase(timed: Sequence[Any], everything: Sequence[Any]) -> TimeBase:
     """The vehicle clock from `timed` (the vehicle's messages with `time_boot_ms`).
 
@@ -228,6 +323,18 @@ def build_timebase(timed: Sequence[Any], everything: Sequence[Any]) -> TimeBase:
     boot = np.array([m.time_boot_ms for m in msgs], dtype=float) / 1000.0
     wall = np.array([m._timestamp for m in msgs], dtype=float)
     keep = drop_outliers(boot, wall, window_rate(boot, wall) or 1.0)
+    outliers = int((~keep).sum())
+    # Each type's own samples: across types a few ms of disorder is normal (each message is
+    # stamped when it is built), within one type the boot time never goes back but at a reboot.
+    kinds = np.array([m.get_msgId() for m in msgs])
+    resent_keep = np.ones(n_all := len(boot), dtype=bool)
+    rate0 = window_rate(boot[keep], wall[keep]) or 1.0
+    for kind in np.unique(kinds):
+        sub = np.flatnonzero(keep & (kinds == kind))
+        resent_keep[sub] = drop_resent(boot[sub], wall[sub], rate0)
+    resent = int(n_all - resent_keep.sum())
+    dropped = idx[~(keep & resent_keep)]
+    keep &= resent_keep
     idx, boot, wall = idx[keep], boot[keep], wall[keep]
     rate = window_rate(boot, wall)
     r = rate or 1.0
@@ -267,8 +374,8 @@ def build_timebase(timed: Sequence[Any], everything: Sequence[Any]) -> TimeBase:
     steps = [(int(i) + 1, ClockStep(int(idx[i]), int(idx[i + 1]), float(wall[i]), float(dw[i]),
                                     float(db[i]), float(excess[i])))
              for i in np.flatnonzero(stepped)]
-    return TimeBase(idx, t, True, reboots, rate, int((~keep).sum()), tuple(jumps),
-                    _without_returns(steps), wall)
+    return TimeBase(idx, t, True, reboots, rate, outliers, tuple(jumps),
+                    _without_returns(steps), wall, resent, dropped)
 
 
 def _without_returns(steps: list[tuple[int, ClockStep]]) -> tuple[ClockStep, ...]:

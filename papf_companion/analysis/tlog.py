@@ -45,7 +45,8 @@ SCALAR_WINDOWS = 64
 BLOCK_MIN_BYTES = 4096
 BLOCK_MAX_BYTES = 1 << 20
 MIN_DECODED_SHARE = 0.01
-"""A file where under 1 % of the bytes decode as good MAVLink frames is not a tlog."""
+"""A file where under 1 % of the bytes decode as good MAVLink frames is not a tlog, unless a
+vehicle's heartbeat is among them."""
 PROGRESS_EVERY_FRAMES = 8192
 
 BAD_PREFIX = "bad_prefix"
@@ -439,16 +440,42 @@ def scan_tlog_bytes(
     return reader.run()
 
 
+def has_vehicle(scan: TlogScan) -> bool:
+    """A heartbeat from a vehicle decodes (of any heartbeat, when heartbeats were not decoded)."""
+    heartbeats = scan.of("HEARTBEAT")
+    if heartbeats:
+        from papf_companion.analysis.vehicle import identify_vehicle
+
+        return identify_vehicle(heartbeats) is not None
+    return scan.counts_by_id.get(mavlink.MAVLINK_MSG_ID_HEARTBEAT, 0) > 0
+
+
+def decoded_share(scan: TlogScan) -> float:
+    """The share of the file's bytes in good frames (and their stamps)."""
+    return scan.good_bytes / scan.size_bytes if scan.size_bytes else 0.0
+
+
 def is_tlog(scan: TlogScan) -> bool:
-    """Enough of the file decodes as good frames with known ids to call it a tlog."""
+    """Frames with known ids decode, and either a vehicle speaks in them or they are >= 1 %.
+
+    A badly damaged log (5 % of its bytes flipped) can keep well under 1 % of them in good
+    frames and still hold hundreds of the vehicle's messages: those are analysed. Random bytes,
+    a DataFlash log or a CSV decode no vehicle heartbeat, and next to nothing else.
+    """
     known = sum(n for mid, n in scan.counts_by_id.items() if mid in _MAP)
-    return known > 0 and scan.good_bytes >= MIN_DECODED_SHARE * scan.size_bytes
+    if known == 0:
+        return False
+    return decoded_share(scan) >= MIN_DECODED_SHARE or has_vehicle(scan)
 
 
-def _not_tlog_message(path: str, head: bytes) -> str:
+def _not_tlog_message(path: str, head: bytes, scan: TlogScan) -> str:
     if head[:2] == b"\xa3\x95":
         return (f"{path}: looks like an ArduPilot DataFlash .bin log, not a tlog (give the "
                 f"telemetry log a ground station recorded, e.g. MAVProxy's or QGC's .tlog)")
+    if scan.message_total:
+        return (f"{path}: not a MAVLink telemetry log, or damaged beyond use: nothing from a "
+                f"vehicle decodes ({scan.message_total} frame(s) in "
+                f"{decoded_share(scan):.2%} of the bytes, no vehicle heartbeat among them)")
     return (f"{path}: not a MAVLink telemetry log: no part of it decodes as timestamped "
             f"MAVLink frames (give a .tlog written by a ground station, MAVProxy or this service)")
 
@@ -481,5 +508,5 @@ def read_tlog(
     except OSError as exc:
         raise LogError(f"{p}: cannot read the file ({exc.strerror or exc})") from None
     if not is_tlog(scan):
-        raise LogError(_not_tlog_message(str(p), head))
+        raise LogError(_not_tlog_message(str(p), head, scan))
     return scan

@@ -84,22 +84,29 @@ def _valid_lat_lon(lat: np.ndarray, lon: np.ndarray) -> np.ndarray:
 
 
 def _track(source: str, t: np.ndarray, lat: np.ndarray, lon: np.ndarray, vn: np.ndarray,
-           ve: np.ndarray) -> Track:
+           ve: np.ndarray, dropped: int = 0) -> Track:
     ok = _valid_lat_lon(lat, lon)
     order = np.argsort(t[ok], kind="stable")
     return Track(source, t[ok][order], lat[ok][order], lon[ok][order], vn[ok][order],
-                 ve[ok][order], int((~ok).sum()))
+                 ve[ok][order], int((~ok).sum()) + dropped)
 
 
 def position_track(gpi: Sequence[Any], gps: Sequence[Any], tb: TimeBase) -> Track:
-    """The best position series the vehicle sent (both arguments: its own messages only)."""
+    """The best position series the vehicle sent (both arguments: its own messages only).
+
+    Samples the clock analysis left out (re-sent or with a corrupted boot time) are left out
+    here too, and counted as rejected.
+    """
+    kept = tb.kept(gpi)
+    dropped = int((~kept).sum())
+    gpi = [m for m, k in zip(gpi, kept.tolist(), strict=True) if k] if dropped else gpi
     if gpi:
         t = tb.at(gpi)
         lat = np.array([m.lat for m in gpi], dtype=float) * DEG_E7
         lon = np.array([m.lon for m in gpi], dtype=float) * DEG_E7
         vn = np.array([m.vx for m in gpi], dtype=float) / 100.0
         ve = np.array([m.vy for m in gpi], dtype=float) / 100.0
-        track = _track("GLOBAL_POSITION_INT", t, lat, lon, vn, ve)
+        track = _track("GLOBAL_POSITION_INT", t, lat, lon, vn, ve, dropped)
         if len(track):
             return track
     fixed = [m for m in gps if m.fix_type >= 2]
@@ -120,8 +127,19 @@ def position_track(gpi: Sequence[Any], gps: Sequence[Any], tb: TimeBase) -> Trac
     return Track("", empty, empty, empty, empty, empty, rejected)
 
 
+def _kept(msgs: Sequence[Any], tb: TimeBase) -> Sequence[Any]:
+    kept = tb.kept(msgs)
+    return msgs if kept.all() else [m for m, k in zip(msgs, kept.tolist(), strict=True) if k]
+
+
 def heading_series(attitude: Sequence[Any], gpi: Sequence[Any], tb: TimeBase) -> HeadingSeries:
-    """The vehicle's heading over time from the best source in the log."""
+    """The vehicle's heading over time from the best source in the log.
+
+    Samples the clock analysis left out are left out here too: a re-sent older heading placed
+    at the newer time it arrived would make a turn of hundreds of degrees per second.
+    """
+    attitude = _kept(attitude, tb)
+    gpi = _kept(gpi, tb)
     if attitude:
         yaw = np.array([m.yaw for m in attitude], dtype=float)
         ok = np.isfinite(yaw)
