@@ -196,8 +196,9 @@ def window_rate(boot_s: np.ndarray, wall_s: np.ndarray) -> float | None:
         seg_w = np.maximum.accumulate(w[lo:hi])  # small reorderings do not end a stretch
         if seg_w.size < 2 or seg_w[-1] - seg_w[0] < RATE_WINDOW_S:
             continue
-        grid = np.arange(seg_w[0], seg_w[-1], RATE_WINDOW_S)
-        ends = np.unique(np.searchsorted(seg_w, grid, side="left"))
+        # The first sample in each RATE_WINDOW_S bin of wall time from the stretch's start.
+        bins = np.floor((seg_w - seg_w[0]) / RATE_WINDOW_S)
+        ends = np.r_[0, np.flatnonzero(np.diff(bins) > 0) + 1]
         db = np.diff(b[lo:hi][ends])
         dw = np.diff(seg_w[ends])
         good = (db > 0.0) & (dw >= 0.5 * RATE_WINDOW_S)
@@ -269,7 +270,8 @@ def drop_outliers(boot: np.ndarray, wall: np.ndarray, rate: float) -> np.ndarray
 def drop_resent(boot: np.ndarray, wall: np.ndarray, rate: float) -> np.ndarray:
     """Which samples to keep: runs whose boot time goes back and after which the clock resumes.
 
-    A run of samples below the highest boot time so far is re-sent (or reordered) data when the
+    A run of samples at or below the highest boot time so far (of one type: its boot time
+    never repeats) is re-sent (or reordered) data when the
     first sample after it carries on from that high as the wall clock says it should; then the
     run is dropped. Otherwise it is a reboot (the clock stays where it went) and is kept, and
     the search starts afresh from it.
@@ -279,7 +281,7 @@ def drop_resent(boot: np.ndarray, wall: np.ndarray, rate: float) -> np.ndarray:
     start = 0
     while start < n - 1:
         high = np.maximum.accumulate(boot[start:])
-        behind = np.flatnonzero(boot[start + 1 :] < high[:-1]) + start + 1
+        behind = np.flatnonzero(boot[start + 1 :] <= high[:-1]) + start + 1
         if behind.size == 0:
             break
         # Runs of consecutive behind samples: [first, last] each.
