@@ -120,9 +120,8 @@ def _run(args: argparse.Namespace) -> int:
         if not args.no_figures:
             from papf_companion.analysis.figures import plot_timeseries, plot_track
 
-            title = log.name
-            plot_track(result, f"{title}: track", out / "track.png")
-            plot_timeseries(result, f"{title}: heading and speed", out / "timeseries.png")
+            plot_track(result, None, out / "track.png")
+            plot_timeseries(result, None, out / "timeseries.png")
             written += [out / "track.png", out / "timeseries.png"]
         if csv_types is not None:
             write_csv(scan, csv_types, out / "messages.csv")

@@ -1,25 +1,22 @@
 """The two figures of a log: the track over the chart, and heading and speed against time.
 
+Each figure is planned first (`timeseries_plan`, `track_plan`: what is drawn where, in data
+units, testable without pixels) and then drawn on the Pillow canvas (`analysis.canvas`).
 Both use the same colour per flight mode (in order of first appearance), so a stretch of the
-track and its band in the time series can be matched by eye. Legends sit beside the axes,
-never on the data. Figures are drawn on matplotlib's Agg canvas directly (no pyplot state, no
-GUI backend) with fixed margins: measuring every label for a tight layout cost more than the
-drawing itself.
+track and its band in the time series can be matched by eye. Legends sit beside the axes and
+list only what is drawn.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.patches import Patch
 
-from papf_companion.analysis.guided import Hold
+from papf_companion.analysis.canvas import Axes, Canvas, LegendEntry, nice_ticks, tick_label
 from papf_companion.analysis.heartbeats import Span, mode_at
 from papf_companion.analysis.summary import Analysis
 from papf_companion.analysis.track import enu_rad_to_compass_deg
@@ -27,20 +24,31 @@ from papf_companion.analysis.track import enu_rad_to_compass_deg
 PALETTE = ("#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2",
            "#17becf", "#bcbd22", "#7f7f7f")
 NO_MODE = "(no heartbeat)"
-DPI = 100
+NO_MODE_COLOUR = "#444444"
 MAP_ASPECT = 1.2
 """Width over height of the map's axes."""
 CONTACT_VIEW_M = 500.0
 """Contacts whose CPA is within this distance widen the map to show them."""
-PNG_COMPRESSION = 3
-"""zlib level: the default 6 takes twice as long for files a few per cent smaller."""
-LEGEND_BESIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0,
-                 "fontsize": 7}
-
-
-def _save(fig: Figure, path: str | Path) -> None:
-    FigureCanvasAgg(fig)
-    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
+GAP_MIN_S = 2.0
+GAP_MEDIANS = 10.0
+"""A series is broken (and the gap marked) where samples are further apart than this many
+times their usual spacing, and at least GAP_MIN_S."""
+MIN_SPEED_SPAN_MPS = 1.0
+"""The speed axis spans at least this much, so centimetre noise at rest looks like rest."""
+AT_REST_SHARE = 0.01
+"""A mode whose stretch of track spans less than this share of the map is listed "at rest"."""
+ARROWS = 10
+"""Direction arrows along the track, evenly by distance."""
+ARMED_SHARE = (0.0, 0.04)
+"""The armed strip: the bottom 4 % of each panel."""
+ARMED_COLOUR = "#b00020"
+GAP_COLOUR = "#808080"
+ACHIEVED = "#1f3a5f"
+COMMANDED = "#ff7f0e"
+TIMEOUT = "#d62728"
+COMPASS = {-180: "180 S", -90: "270 W", 0: "0 N", 90: "90 E", 180: "180 S", 270: "270 W",
+           360: "0 N"}
+"""Heading tick labels: compass degrees and the cardinal point, north at a gridline."""
 
 
 def mode_colours(modes: Sequence[Span]) -> dict[str, str]:
@@ -48,7 +56,7 @@ def mode_colours(modes: Sequence[Span]) -> dict[str, str]:
     for s in modes:
         if s.label not in colours:
             colours[s.label] = PALETTE[len(colours) % len(PALETTE)]
-    colours.setdefault(NO_MODE, "#444444")
+    colours.setdefault(NO_MODE, NO_MODE_COLOUR)
     return colours
 
 
@@ -61,6 +69,308 @@ def _runs(labels: np.ndarray) -> list[tuple[int, int, str]]:
             out.append((start, i - 1, str(labels[start])))
             start = i
     return out
+
+
+def gaps(t_s: np.ndarray) -> list[tuple[float, float]]:
+    """Where a series has no samples for much longer than usual: (from, to) vehicle s."""
+    if t_s.size < 3:
+        return []
+    dt = np.diff(t_s)
+    usual = float(np.median(dt[dt > 0])) if np.any(dt > 0) else 0.0
+    limit = max(GAP_MIN_S, GAP_MEDIANS * usual)
+    return [(float(t_s[i]), float(t_s[i + 1])) for i in np.flatnonzero(dt > limit)]
+
+
+def broken(t_s: np.ndarray, y: np.ndarray, cuts: Sequence[float] = (),
+           wrap: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The series with NaN inserted at its gaps, at `cuts` (reboots) and, for an angle, where
+    it wraps (a step of more than `wrap`), so no line is drawn across any of them."""
+    if t_s.size < 2:
+        return t_s, y
+    dt = np.diff(t_s)
+    usual = float(np.median(dt[dt > 0])) if np.any(dt > 0) else 0.0
+    cut = dt > max(GAP_MIN_S, GAP_MEDIANS * usual)
+    for c in cuts:
+        cut |= (t_s[:-1] < c) & (t_s[1:] >= c)
+    if wrap is not None:
+        cut |= np.abs(np.diff(y)) > wrap
+    at = np.flatnonzero(cut) + 1
+    return np.insert(t_s.astype(float), at, np.nan), np.insert(y.astype(float), at, np.nan)
+
+
+# --- heading and speed ---------------------------------------------------------------------
+@dataclass
+class SeriesPlan:
+    """The time series figure, in seconds from the start of the log."""
+
+    title: str
+    t0_s: float
+    xlim: tuple[float, float]
+    heading: tuple[np.ndarray, np.ndarray] | None
+    heading_source: str
+    ground: tuple[np.ndarray, np.ndarray] | None
+    forward: tuple[np.ndarray, np.ndarray] | None
+    heading_holds: list[tuple[float, float, float]]
+    heading_ylim: tuple[float, float]
+    """(0, 360), or (-180, 180) for a log that mostly points about north (fewer wraps)."""
+    speed_holds: list[tuple[float, float, float]]
+    speed_ylim: tuple[float, float]
+    modes: list[tuple[float, float, str]]
+    armed: list[tuple[float, float]]
+    gaps: list[tuple[float, float]]
+    reboots: list[float]
+    timeouts: list[float]
+    colours: dict[str, str]
+    notes: dict[str, str] = field(default_factory=dict)
+    """A panel ("heading", "speed") without data, and what it says instead."""
+
+
+def _clock_title(a: Analysis, what: str) -> str:
+    log = a.summary["log"]
+    start = log.get("wall_start_utc")
+    when = f", from {start[:19].replace('T', ' ')} UTC" if start else ""
+    rate = log.get("vehicle_per_wall")
+    fast = f" (vehicle clock x{rate:.3g})" if rate and abs(rate - 1.0) > 0.1 else ""
+    return f"{log.get('file') or 'log'}: {what}{when}{fast}"
+
+
+def _origin(a: Analysis) -> float:
+    starts = [s.start_t_s for s in a.modes[:1]]
+    log_start = a.summary["log"].get("start_t_s")
+    if log_start is not None:
+        starts.append(float(log_start))
+    if a.track is not None and len(a.track):
+        starts.append(float(a.track.t_s[0]))
+    return min(starts) if starts else 0.0
+
+
+def _end(a: Analysis, t0: float) -> float:
+    ends = [s.end_t_s for s in a.modes[-1:]]
+    log_end = a.summary["log"].get("end_t_s")
+    if log_end is not None:
+        ends.append(float(log_end))
+    end = max(ends) if ends else t0 + 1.0
+    return max(end - t0, 1.0)
+
+
+def heading_floor(deg: np.ndarray) -> float:
+    """0 (an axis 0..360) or -180 (-180..180, north in the middle), whichever has the line
+    cross its edge less often: a boat pointing about north would otherwise jump between the
+    bottom and the top of a 0..360 axis."""
+    if deg.size < 2:
+        return 0.0
+    wraps_0 = int(np.sum(np.abs(np.diff(deg)) > 180.0))
+    signed = np.where(deg >= 180.0, deg - 360.0, deg)
+    wraps_180 = int(np.sum(np.abs(np.diff(signed)) > 180.0))
+    return -180.0 if wraps_180 < wraps_0 else 0.0
+
+
+def timeseries_plan(a: Analysis, title: str | None = None) -> SeriesPlan:
+    """What the heading and speed figure shows (series broken at gaps, reboots and wraps)."""
+    t0 = _origin(a)
+    colours = mode_colours(a.modes)
+    reboots = [t - t0 for t in a.reboot_t_s]
+    series_gaps: list[tuple[float, float]] = []
+    heading = None
+    notes: dict[str, str] = {}
+    lo_deg = 0.0
+    held = enu_rad_to_compass_deg(np.array([h.value for h in a.heading_holds]))
+    if a.heading is not None and a.heading.t_s.size:
+        deg = enu_rad_to_compass_deg(a.heading.heading_enu_rad)
+        lo_deg = heading_floor(np.concatenate((deg, held)))
+        deg = np.where(deg >= lo_deg + 360.0, deg - 360.0, np.where(deg < lo_deg, deg + 360.0,
+                                                                   deg))
+        heading = broken(a.heading.t_s - t0, deg, reboots, wrap=180.0)
+        series_gaps += gaps(a.heading.t_s - t0)
+    else:
+        notes["heading"] = "no heading in this log (no ATTITUDE or GLOBAL_POSITION_INT hdg)"
+    ground = forward = None
+    speeds: list[np.ndarray] = []
+    if a.track is not None and len(a.track) and np.isfinite(a.track.speed_mps).any():
+        t = a.track.t_s - t0
+        ground = broken(t, a.track.speed_mps, reboots)
+        forward = broken(t, a.forward_speed_mps, reboots)
+        speeds += [a.track.speed_mps, a.forward_speed_mps]
+        series_gaps += gaps(t)
+    else:
+        notes["speed"] = "no speed in this log (no position with a fix)"
+    s_holds = [(h.start_t_s - t0, h.end_t_s - t0, h.value) for h in a.speed_holds]
+    speeds.append(np.array([h[2] for h in s_holds]))
+    allv = np.concatenate(speeds)
+    allv = allv[np.isfinite(allv)]
+    lo = min(0.0, float(allv.min())) if allv.size else 0.0
+    hi = float(allv.max()) if allv.size else MIN_SPEED_SPAN_MPS
+    hi = max(hi, lo + MIN_SPEED_SPAN_MPS)
+    pad = 0.05 * (hi - lo)
+    return SeriesPlan(
+        title=title or _clock_title(a, "heading and speed"),
+        t0_s=t0,
+        xlim=(0.0, _end(a, t0)),
+        heading=heading,
+        heading_source=a.heading.source if a.heading is not None else "",
+        ground=ground,
+        forward=forward,
+        heading_holds=[(h.start_t_s - t0, h.end_t_s - t0,
+                        float(v - 360.0 if v >= lo_deg + 360.0 else v))
+                       for h, v in zip(a.heading_holds, held.tolist(), strict=True)],
+        heading_ylim=(lo_deg, lo_deg + 360.0),
+        speed_holds=s_holds,
+        speed_ylim=(lo - pad if lo < 0 else lo, hi + pad),
+        modes=[(s.start_t_s - t0, s.end_t_s - t0, s.label) for s in a.modes
+               if s.end_t_s > s.start_t_s],
+        armed=[(s.start_t_s - t0, s.end_t_s - t0) for s in _armed(a)],
+        gaps=_merge(series_gaps + _link_gaps(a, t0)),
+        reboots=reboots,
+        timeouts=[item["t_s"] - t0 for item in a.summary["guided_timeouts"]],
+        colours=colours,
+        notes=notes,
+    )
+
+
+def _armed(a: Analysis) -> list[Span]:
+    return [Span("armed", d["start_t_s"], d["end_t_s"])
+            for d in a.summary["armed"]["intervals"] if d["end_t_s"] > d["start_t_s"]]
+
+
+def _link_gaps(a: Analysis, t0: float) -> list[tuple[float, float]]:
+    out = []
+    for g in a.summary["link"]["gaps"]:
+        if g["where"] == "between" and g["vehicle_s"]:
+            out.append((g["start_t_s"] - t0, g["start_t_s"] - t0 + g["vehicle_s"]))
+    return out
+
+
+def _merge(spans: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    out: list[tuple[float, float]] = []
+    for lo, hi in sorted(spans):
+        if out and lo <= out[-1][1]:
+            out[-1] = (out[-1][0], max(out[-1][1], hi))
+        else:
+            out.append((lo, hi))
+    return out
+
+
+def _holds_line(holds: Sequence[tuple[float, float, float]], wrap: bool
+                ) -> tuple[np.ndarray, np.ndarray]:
+    xs: list[float] = []
+    ys: list[float] = []
+    for a, b, v in holds:
+        xs += [a, b, math.nan]
+        ys += [v, v, math.nan]
+    return np.array(xs), np.array(ys)
+
+
+def _time_axis(ax: Axes, xlim: tuple[float, float], labels: bool) -> np.ndarray:
+    ticks = nice_ticks(*xlim, target=10)
+    step = float(ticks[1] - ticks[0]) if ticks.size > 1 else 1.0
+    ax.ticks(ticks if labels else None, [tick_label(v, step) for v in ticks] if labels else None,
+             [], [])
+    return ticks
+
+
+def _background(ax: Axes, p: SeriesPlan) -> None:
+    for lo, hi, label in p.modes:
+        ax.vband(lo, hi, p.colours[label], 0.13)
+    for lo, hi in p.gaps:
+        ax.vband(lo, hi, GAP_COLOUR, 0.35)
+    for lo, hi in p.armed:
+        ax.vband(lo, hi, ARMED_COLOUR, 0.55, ARMED_SHARE)
+
+
+def _marks(ax: Axes, p: SeriesPlan) -> None:
+    for x in p.timeouts:
+        ax.vline(x, TIMEOUT, 1.0, dash=True)
+    for x in p.reboots:
+        ax.vline(x, "#000000", 1.4, dash=True)
+
+
+def draw_timeseries(p: SeriesPlan, path: str | Path) -> None:
+    canvas = Canvas(1050, 620)
+    rect_h = (62, 34, 830, 300)
+    rect_v = (62, 318, 830, 572)
+    ax_h = Axes(canvas, rect_h, p.xlim, p.heading_ylim)
+    ax_v = Axes(canvas, rect_v, p.xlim, p.speed_ylim)
+    xt = nice_ticks(*p.xlim, target=10)
+    ht = np.arange(p.heading_ylim[0], p.heading_ylim[1] + 1.0, 45.0)
+    vt = nice_ticks(*p.speed_ylim, target=6)
+    vt = vt[(vt >= p.speed_ylim[0]) & (vt <= p.speed_ylim[1])]
+    ax_h.grid(xt, ht)
+    ax_v.grid(xt, vt)
+    for ax in (ax_h, ax_v):
+        _background(ax, p)
+    if p.heading is not None:
+        ax_h.line(*p.heading, ACHIEVED, 1.0)
+    ax_h.line(*_holds_line(p.heading_holds, True), COMMANDED, 2.2)
+    if p.ground is not None and p.forward is not None:
+        ax_v.line(*p.ground, "#9aa5b1", 1.0)
+        ax_v.line(*p.forward, ACHIEVED, 1.0)
+    ax_v.line(*_holds_line(p.speed_holds, False), COMMANDED, 2.2)
+    for ax in (ax_h, ax_v):
+        _marks(ax, p)
+    for key, ax in (("heading", ax_h), ("speed", ax_v)):
+        if key in p.notes:
+            ax.note(p.notes[key])
+    canvas.clip()
+    ax_h.finish()
+    ax_v.finish()
+    ax_h.ticks(None, None, ht, [COMPASS.get(int(v), f"{v % 360:.0f}") for v in ht])
+    step = float(vt[1] - vt[0]) if vt.size > 1 else 1.0
+    ax_v.ticks(None, None, vt, [tick_label(v, step) for v in vt])
+    _time_axis(ax_v, p.xlim, True)
+    canvas.vertical_text(14, (rect_h[1] + rect_h[3]) / 2, "heading (deg, compass)")
+    canvas.vertical_text(14, (rect_v[1] + rect_v[3]) / 2, "speed (m/s)")
+    canvas.text((rect_v[0] + rect_v[2]) / 2, rect_v[3] + 20,
+                "time since the start of the log (s, vehicle clock)", 8, anchor="ma")
+    canvas.text(rect_h[0], 10, p.title, 9, bold=True)
+    entries_h = []
+    if p.heading is not None:
+        entries_h.append(LegendEntry(f"achieved ({p.heading_source})", ACHIEVED))
+    if p.heading_holds:
+        entries_h.append(LegendEntry("commanded", COMMANDED, "thick"))
+    entries_h += _band_entries(p)
+    canvas.legend(rect_h[2] + 10, rect_h[1], entries_h)
+    entries_v = []
+    if p.ground is not None:
+        entries_v += [LegendEntry("ground speed", "#9aa5b1"),
+                      LegendEntry("achieved (along heading)", ACHIEVED)]
+    if p.speed_holds:
+        entries_v.append(LegendEntry("commanded", COMMANDED, "thick"))
+    if p.timeouts:
+        entries_v.append(LegendEntry("guided timeout", TIMEOUT, "dash"))
+    if p.reboots:
+        entries_v.append(LegendEntry("reboot", "#000000", "dash"))
+    canvas.legend(rect_v[2] + 10, rect_v[1], entries_v)
+    canvas.save(path)
+
+
+def _band_entries(p: SeriesPlan) -> list[LegendEntry]:
+    seen: list[str] = []
+    for _lo, _hi, label in p.modes:
+        if label not in seen:
+            seen.append(label)
+    out = [LegendEntry(m, p.colours[m], "patch", 0.3) for m in seen]
+    if p.armed:
+        out.append(LegendEntry("armed (strip)", ARMED_COLOUR, "patch", 0.55))
+    if p.gaps:
+        out.append(LegendEntry("no data / link gap", GAP_COLOUR, "patch", 0.35))
+    return out
+
+
+# --- the track -----------------------------------------------------------------------------
+@dataclass
+class TrackPlan:
+    title: str
+    bounds: tuple[float, float, float, float] | None
+    """(x0, y0, x1, y1) local metres; None without positions."""
+    segments: list[tuple[np.ndarray, str]] = field(default_factory=list)
+    """(N, 2) east/north metres and the mode label, one per run of one mode."""
+    arrows: list[tuple[float, float, float, str]] = field(default_factory=list)
+    """(x, y, direction ENU rad, label) along the track."""
+    start: tuple[float, float] | None = None
+    end: tuple[float, float] | None = None
+    colours: dict[str, str] = field(default_factory=dict)
+    legend: list[LegendEntry] = field(default_factory=list)
+    far_contacts: int = 0
 
 
 def _bounds(a: Analysis) -> tuple[float, float, float, float]:
@@ -76,7 +386,6 @@ def _bounds(a: Analysis) -> tuple[float, float, float, float]:
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     pad = max(20.0, 0.08 * float(max(hi - lo)))
     lo, hi = lo - pad, hi + pad
-    # Widen the narrow side so the equal-aspect map fills the axes instead of a strip.
     width, height = hi - lo
     centre = (lo + hi) / 2.0
     if width < MAP_ASPECT * height:
@@ -87,158 +396,130 @@ def _bounds(a: Analysis) -> tuple[float, float, float, float]:
             centre[1] + height / 2)
 
 
-def plot_track(a: Analysis, title: str, path: str | Path) -> None:
+def _arrows(xy: np.ndarray, labels: np.ndarray) -> list[tuple[float, float, float, str]]:
+    """ARROWS points evenly along the path, each pointing the way the track goes there."""
+    if len(xy) < 2:
+        return []
+    step = np.hypot(*np.diff(xy, axis=0).T)
+    along = np.r_[0.0, np.cumsum(step)]
+    total = float(along[-1])
+    if total < 1.0:
+        return []
+    out = []
+    for k in range(ARROWS):
+        d = total * (k + 0.5) / ARROWS
+        i = int(np.clip(np.searchsorted(along, d), 1, len(xy) - 1))
+        # The direction over a stretch around the point, not one noisy fix to the next.
+        j0 = int(np.searchsorted(along, d - total / (4 * ARROWS)))
+        j1 = int(np.searchsorted(along, d + total / (4 * ARROWS)))
+        j0, j1 = max(0, min(j0, i - 1)), min(len(xy) - 1, max(j1, i))
+        dx, dy = xy[j1] - xy[j0]
+        if math.hypot(dx, dy) == 0.0:
+            continue
+        share = (d - along[i - 1]) / max(along[i] - along[i - 1], 1e-9)
+        x, y = xy[i - 1] + share * (xy[i] - xy[i - 1])
+        out.append((float(x), float(y), math.atan2(dy, dx), str(labels[i])))
+    return out
+
+
+def track_plan(a: Analysis, title: str | None = None) -> TrackPlan:
+    """What the track figure shows; the legend lists only what is drawn."""
+    colours = mode_colours(a.modes)
+    plan = TrackPlan(title or _clock_title(a, "track"), None, colours=colours)
+    if a.track is None or not len(a.track) or not len(a.xy_m):
+        return plan
+    plan.bounds = _bounds(a)
+    labels = mode_at(a.modes, a.track.t_s)
+    labels[labels == ""] = NO_MODE
+    for s, e, label in _runs(labels):
+        plan.segments.append((a.xy_m[max(s - 1, 0) : e + 1], label))
+    plan.arrows = _arrows(a.xy_m, labels)
+    plan.start = (float(a.xy_m[0, 0]), float(a.xy_m[0, 1]))
+    plan.end = (float(a.xy_m[-1, 0]), float(a.xy_m[-1, 1]))
+    view = plan.bounds[2] - plan.bounds[0]
+    extent: dict[str, float] = {}
+    for seg, label in plan.segments:
+        size = float(np.hypot(*(seg.max(axis=0) - seg.min(axis=0))))
+        extent[label] = max(extent.get(label, 0.0), size)
+    plan.legend = [LegendEntry(m if e >= AT_REST_SHARE * view else f"{m} (at rest)",
+                               colours[m], "thick") for m, e in extent.items()]
+    plan.legend += [LegendEntry("start", "#1a9850", "o"), LegendEntry("end", "#000000", "s"),
+                    LegendEntry("direction", NO_MODE_COLOUR, ">")]
+    if a.obstacles:
+        plan.legend.append(LegendEntry("obstacle", "#c8a165", "patch", 0.8))
+    if a.contacts:
+        plan.legend.append(LegendEntry("AIS contact (last report >)", "#555555", "dash"))
+    if any((doc.get("cpa") or {}).get("distance_m", math.inf) <= CONTACT_VIEW_M
+           for _c, _xy, doc in a.contacts):
+        plan.legend.append(LegendEntry("CPA", TIMEOUT, "dash"))
+    plan.far_contacts = sum(1 for _c, _xy, doc in a.contacts
+                            if doc.get("cpa") and doc["cpa"]["distance_m"] > CONTACT_VIEW_M)
+    return plan
+
+
+def draw_track(a: Analysis, p: TrackPlan, path: str | Path) -> None:
+    canvas = Canvas(850, 590)
+    rect = (70, 34, 660, 34 + 590 / MAP_ASPECT)
+    canvas.text(rect[0], 10, p.title, 9, bold=True)
+    if p.bounds is None:
+        canvas.text(425, 325, "no position in this log", 12, anchor="mm")
+        canvas.save(path)
+        return
+    x0, y0, x1, y1 = p.bounds
+    ax = Axes(canvas, rect, (x0, x1), (y0, y1))
+    xt = nice_ticks(x0, x1, 7)
+    yt = nice_ticks(y0, y1, 6)
+    xt, yt = xt[(xt >= x0) & (xt <= x1)], yt[(yt >= y0) & (yt <= y1)]
+    ax.grid(xt, yt)
+    for poly, name in zip(a.obstacles, a.obstacle_names, strict=True):
+        ox, oy = poly.exterior.xy
+        ax.fill(np.asarray(ox), np.asarray(oy), "#c8a165", 0.8, "#6b4f2a")
+        c = poly.representative_point()
+        ax.text(c.x, c.y, name, 7, "#3b2a10", anchor="mm")
+    for contact, cxy, doc in a.contacts:
+        ax.line(cxy[:, 0], cxy[:, 1], "#555555", 0.9, dash=True)
+        if len(cxy) >= 2:
+            d = cxy[-1] - cxy[-2]
+            ax.marker(cxy[-1, 0], cxy[-1, 1], ">", 3.5, "#555555", math.atan2(d[1], d[0]))
+        cpa = doc.get("cpa")
+        if cpa and cpa["distance_m"] <= CONTACT_VIEW_M and a.frame is not None:
+            own = a.frame.to_local(cpa["own"]["lat_deg"], cpa["own"]["lon_deg"])
+            oth = a.frame.to_local(cpa["contact"]["lat_deg"], cpa["contact"]["lon_deg"])
+            ax.line(np.array([own[0], oth[0]]), np.array([own[1], oth[1]]), TIMEOUT, 1.0,
+                    dash=True)
+            name = contact.name or str(contact.mmsi)
+            ax.text(oth[0], oth[1], f"{name}", 6.5, "#555555", dx_px=4, dy_px=-10)
+            ax.text(oth[0], oth[1], f"CPA {cpa['distance_m']:.0f} m", 6.5, "#555555",
+                    dx_px=4, dy_px=0)
+    for seg, label in p.segments:
+        ax.line(seg[:, 0], seg[:, 1], p.colours[label], 1.8)
+    for x, y, angle, label in p.arrows:
+        ax.marker(x, y, ">", 4.5, p.colours[label], angle, outline="#ffffff")
+    if p.start is not None and p.end is not None:
+        ax.marker(*p.start, "o", 5, "#1a9850", outline="#000000")
+        ax.text(*p.start, "start", 7, "#1a6630", dx_px=7, dy_px=-14)
+        ax.marker(*p.end, "s", 4.5, "#000000")
+        ax.text(*p.end, "end", 7, "#000000", dx_px=7, dy_px=2)
+    if p.far_contacts:
+        ax.text(x0, y0, f"{p.far_contacts} AIS contact(s) with CPA over "
+                f"{CONTACT_VIEW_M:.0f} m not framed", 7, "#555555", dx_px=6, dy_px=-16)
+    canvas.clip()
+    ax.finish()
+    sx, sy = float(xt[1] - xt[0]) if xt.size > 1 else 1.0, float(yt[1] - yt[0]) \
+        if yt.size > 1 else 1.0
+    ax.ticks(xt, [tick_label(v, sx) for v in xt], yt, [tick_label(v, sy) for v in yt])
+    canvas.text((rect[0] + rect[2]) / 2, rect[3] + 20, "east (m)", 8, anchor="ma")
+    canvas.vertical_text(16, (rect[1] + rect[3]) / 2, "north (m)")
+    canvas.legend(rect[2] + 12, rect[1], p.legend)
+    canvas.save(path)
+
+
+def plot_track(a: Analysis, title: str | None, path: str | Path) -> None:
     """Write the track figure as a PNG."""
-    _save(track_figure(a, title), path)
+    draw_track(a, track_plan(a, title), path)
 
 
-def plot_timeseries(a: Analysis, title: str, path: str | Path) -> None:
+def plot_timeseries(a: Analysis, title: str | None, path: str | Path) -> None:
     """Write the heading and speed figure as a PNG."""
-    _save(timeseries_figure(a, title), path)
+    draw_timeseries(timeseries_plan(a, title), path)
 
-
-def track_figure(a: Analysis, title: str) -> Figure:
-    """Own track coloured by mode over obstacles, contacts and their CPA."""
-    fig = Figure(figsize=(8.5, 6.5))
-    ax = fig.add_subplot()
-    fig.subplots_adjust(left=0.1, right=0.78, bottom=0.08, top=0.94)
-    colours = mode_colours(a.modes)
-    if a.track is None or not len(a.track):
-        ax.text(0.5, 0.5, "no position in this log", ha="center", va="center",
-                transform=ax.transAxes, fontsize=12)
-        ax.set_axis_off()
-    else:
-        x0, y0, x1, y1 = _bounds(a)
-        for poly, name in zip(a.obstacles, a.obstacle_names, strict=True):
-            ax.fill(*poly.exterior.xy, color="#c8a165", alpha=0.8, ec="#6b4f2a", lw=0.8)
-            c = poly.representative_point()
-            ax.annotate(name, (c.x, c.y), fontsize=7, ha="center", color="#3b2a10")
-        labels = mode_at(a.modes, a.track.t_s)
-        labels[labels == ""] = NO_MODE
-        seen: set[str] = set()
-        for s, e, label in _runs(labels):
-            seg = a.xy_m[max(s - 1, 0) : e + 1]
-            ax.plot(seg[:, 0], seg[:, 1], color=colours[label], lw=1.6,
-                    label=label if label not in seen else None)
-            seen.add(label)
-        ax.plot(*a.xy_m[0], "ko", ms=5, label="start")
-        ax.plot(*a.xy_m[-1], "ks", ms=5, label="end")
-        far = 0
-        for contact, cxy, doc in a.contacts:
-            ax.plot(cxy[:, 0], cxy[:, 1], "--", lw=0.9, color="#555555")
-            ax.plot(*cxy[-1], ">", ms=4, color="#555555")
-            cpa = doc.get("cpa")
-            if cpa and cpa["distance_m"] > CONTACT_VIEW_M:
-                far += 1
-            elif cpa and a.frame is not None:
-                own = a.frame.to_local(cpa["own"]["lat_deg"], cpa["own"]["lon_deg"])
-                oth = a.frame.to_local(cpa["contact"]["lat_deg"], cpa["contact"]["lon_deg"])
-                ax.plot([own[0], oth[0]], [own[1], oth[1]], ":", color="#d62728", lw=0.9)
-                name = contact.name or str(contact.mmsi)
-                ax.annotate(f"{name}\nCPA {cpa['distance_m']:.0f} m", oth, fontsize=6,
-                            color="#555555")
-        if far:
-            ax.text(0.01, 0.01, f"{far} AIS contact(s) with CPA over {CONTACT_VIEW_M:.0f} m "
-                    "not framed", transform=ax.transAxes, fontsize=7, color="#555555")
-        ax.set_xlim(x0, x1)
-        ax.set_ylim(y0, y1)
-        ax.set_aspect("equal")
-        ax.set_xlabel("east (m)")
-        ax.set_ylabel("north (m)")
-        ax.grid(alpha=0.3)
-        ax.legend(**LEGEND_BESIDE)
-    ax.set_title(title, fontsize=10)
-    return fig
-
-
-def _mode_bands(ax: Axes, modes: Sequence[Span], colours: dict[str, str]) -> None:
-    for s in modes:
-        ax.axvspan(s.start_t_s, max(s.end_t_s, s.start_t_s), color=colours[s.label], alpha=0.12,
-                   lw=0)
-
-
-def circular_mean_deg(deg: np.ndarray) -> float:
-    """The mean direction of compass angles (0 for none)."""
-    if deg.size == 0:
-        return 0.0
-    r = np.radians(deg)
-    return float(np.degrees(math.atan2(float(np.sin(r).mean()), float(np.cos(r).mean()))))
-
-
-def around(deg: np.ndarray, centre_deg: float) -> np.ndarray:
-    """Compass angles as values within 180 deg of the centre (the axis runs centre +- 180)."""
-    return centre_deg + np.mod(np.asarray(deg, dtype=float) - centre_deg + 180.0, 360.0) - 180.0
-
-
-def _wrapped_line(t: np.ndarray, deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Break the line where the heading wraps round the axis, instead of drawing across."""
-    if t.size < 2:
-        return t, deg
-    cut = np.flatnonzero(np.abs(np.diff(deg)) > 180.0) + 1
-    return np.insert(t, cut, np.nan), np.insert(deg, cut, np.nan)
-
-
-def _holds(ax: Axes, holds: Sequence[Hold], centre_deg: float | None, label: str) -> None:
-    first = True
-    for h in holds:
-        v = h.value
-        if centre_deg is not None:
-            v = float(around(enu_rad_to_compass_deg(np.array([h.value])), centre_deg)[0])
-        ax.plot([h.start_t_s, h.end_t_s], [v, v], color="#ff7f0e", lw=2.0,
-                label=label if first else None)
-        first = False
-
-
-def _heading_axis(ax: Axes, centre_deg: float) -> None:
-    """centre +- 180 deg, ticks on the compass points, labelled as compass headings."""
-    lo = centre_deg - 180.0
-    ax.set_ylim(lo, lo + 360.0)
-    ticks = np.arange(math.ceil(lo / 90.0) * 90.0, lo + 360.0 + 1e-9, 90.0)
-    ax.set_yticks(ticks)
-    ax.set_yticklabels([f"{t % 360.0:.0f}" for t in ticks])
-    ax.set_ylabel("heading (deg, compass)")
-
-
-def timeseries_figure(a: Analysis, title: str) -> Figure:
-    """Heading and speed against vehicle time, commanded over achieved, on mode bands.
-
-    The heading axis is centred on the mean heading, so a run about north (or any heading)
-    stays in one piece instead of jumping between 0 and 360.
-    """
-    fig = Figure(figsize=(10.5, 6))
-    ax_h, ax_v = fig.subplots(2, 1, sharex=True)
-    fig.subplots_adjust(left=0.07, right=0.8, bottom=0.09, top=0.94, hspace=0.08)
-    colours = mode_colours(a.modes)
-    for ax in (ax_h, ax_v):
-        _mode_bands(ax, a.modes, colours)
-        for item in a.summary["guided_timeouts"]:
-            ax.axvline(item["t_s"], color="#d62728", ls="--", lw=0.8)
-        ax.grid(alpha=0.3)
-    deg = np.zeros(0)
-    if a.heading is not None and a.heading.t_s.size:
-        deg = enu_rad_to_compass_deg(a.heading.heading_enu_rad)
-    held = enu_rad_to_compass_deg(np.array([h.value for h in a.heading_holds]))
-    centre = circular_mean_deg(np.concatenate((deg, held)))
-    if deg.size and a.heading is not None:
-        t, d = _wrapped_line(a.heading.t_s, around(deg, centre))
-        ax_h.plot(t, d, color="#1f3a5f", lw=0.9, label=f"achieved ({a.heading.source})")
-    _holds(ax_h, a.heading_holds, centre, "commanded")
-    _heading_axis(ax_h, centre)
-    if a.track is not None and len(a.track):
-        ax_v.plot(a.track.t_s, a.track.speed_mps, color="#9aa5b1", lw=0.8, label="ground speed")
-        ax_v.plot(a.track.t_s, a.forward_speed_mps, color="#1f3a5f", lw=0.9,
-                  label="achieved (along heading)")
-    _holds(ax_v, a.speed_holds, None, "commanded")
-    ax_v.set_ylabel("speed (m/s)")
-    ax_v.set_xlabel("vehicle time (s)")
-    handles = [Patch(color=colours[m], alpha=0.3, label=m) for m in colours if m != NO_MODE
-               and any(s.label == m for s in a.modes)]
-    line_handles, _ = ax_h.get_legend_handles_labels()
-    if line_handles or handles:
-        ax_h.legend(handles=line_handles + handles, **LEGEND_BESIDE)
-    if a.summary["guided_timeouts"]:
-        ax_v.plot([], [], color="#d62728", ls="--", lw=0.8, label="guided timeout")
-    if ax_v.get_legend_handles_labels()[0]:
-        ax_v.legend(**LEGEND_BESIDE)
-    ax_h.set_title(title, fontsize=10)
-    return fig

@@ -89,6 +89,8 @@ class Analysis:
     obstacles: tuple[Polygon, ...] = ()
     contacts: list[tuple[Contact, np.ndarray, dict[str, Any]]] = field(default_factory=list)
     """Each contact with its reported positions in local metres (N, 2) and its summary."""
+    reboot_t_s: tuple[float, ...] = ()
+    """Vehicle time of each reboot, for the figures."""
 
 
 def _utc(wall_s: float | None) -> str | None:
@@ -578,4 +580,4 @@ def analyze(
         problems.add("event_log_lines", "event log lines that could not be used "
                      f"(first: {events.problems[0]})", events.problem_count)
     return Analysis(summary, frame, track, xy, heading, fwd, modes, h_holds, s_holds,
-                    names, polys, contacts_xy)
+                    names, polys, contacts_xy, tb.reboot_t_s)

@@ -97,6 +97,9 @@ class TimeBase:
     """Log indices of the timed messages left out of the clock (outliers and re-sent ones),
     sorted: their values are left out of the series too."""
 
+    reboot_t_s: tuple[float, ...] = ()
+    """Vehicle time at each reboot (where the continued clock picks up after it)."""
+
     def kept(self, msgs: Sequence[Any]) -> np.ndarray:
         """Which of `msgs` the clock analysis kept (False for its outliers and re-sent ones)."""
         if not msgs or self.dropped_index.size == 0:
@@ -350,6 +353,7 @@ def build_timebase(timed: Sequence[Any], everything: Sequence[Any]) -> TimeBase:
     t[0] = boot[0]
     start, offset, reboots = 0, 0.0, 0
     jumps: list[ClockStep] = []
+    reboot_t: list[float] = []
     while True:
         # The next reboot (boot time back below this stretch's high) or jump after `start`.
         high = np.maximum.accumulate(boot[start:])
@@ -361,7 +365,8 @@ def build_timebase(timed: Sequence[Any], everything: Sequence[Any]) -> TimeBase:
             break
         i = end
         is_event[i - 1] = True
-        if back[i - start - 1]:
+        is_reboot = bool(back[i - start - 1])
+        if is_reboot:
             reboots += 1
         else:
             jumps.append(ClockStep(int(idx[i - 1]), int(idx[i]), float(wall[i - 1]),
@@ -369,6 +374,8 @@ def build_timebase(timed: Sequence[Any], everything: Sequence[Any]) -> TimeBase:
         # Carry on across by the wall time it took, at the log's rate.
         gap_s = min(max(float(dw[i - 1]), 0.0), MAX_REBOOT_WALL_S)
         t[i] = t[i - 1] + gap_s * r
+        if is_reboot:
+            reboot_t.append(float(t[i]))
         offset, start = t[i] - boot[i], i
     excess = dw - np.maximum(db, 0.0) / r
     stepped = (~is_event & (np.abs(excess) > WALL_STEP_S)
@@ -377,7 +384,7 @@ def build_timebase(timed: Sequence[Any], everything: Sequence[Any]) -> TimeBase:
                                     float(db[i]), float(excess[i])))
              for i in np.flatnonzero(stepped)]
     return TimeBase(idx, t, True, reboots, rate, outliers, tuple(jumps),
-                    _without_returns(steps), wall, resent, dropped)
+                    _without_returns(steps), wall, resent, dropped, tuple(reboot_t))
 
 
 def _without_returns(steps: list[tuple[int, ClockStep]]) -> tuple[ClockStep, ...]:

@@ -9,12 +9,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from unit.analysis.logbuild import T0_US, heartbeat, packer, position, record
 
-from papf_companion.analysis.figures import (
-    around,
-    circular_mean_deg,
-    timeseries_figure,
-    track_figure,
-)
+from papf_companion.analysis.figures import heading_floor, timeseries_plan
 from papf_companion.analysis.summary import WANTED_TYPES, analyze
 from papf_companion.analysis.tlog import scan_tlog_bytes
 from papf_companion.analysis.track import noise_floor, path_length, position_noise_m
@@ -91,12 +86,12 @@ def test_a_static_vehicle_with_a_noisy_gps_travels_nowhere() -> None:
     assert travel["distance_m"] < 2.0
 
 
-def test_heading_axis_is_centred_on_the_mean_heading() -> None:
-    north = np.array([350.0, 355.0, 359.0, 1.0, 5.0, 10.0])
-    assert abs(circular_mean_deg(north)) < 1.0
-    assert around(north, 0.0) == pytest.approx([-10.0, -5.0, -1.0, 1.0, 5.0, 10.0])
-    assert around(np.array([90.0, 270.0]), 180.0) == pytest.approx([90.0, 270.0])
-    assert circular_mean_deg(np.zeros(0)) == 0.0
+def test_heading_axis_keeps_north_at_a_gridline_without_wraps() -> None:
+    north = np.array([350.0, 355.0, 359.0, 1.0, 5.0, 10.0, 355.0])
+    assert heading_floor(north) == -180.0  # -180..180: north in the middle, no wrap
+    south = np.array([170.0, 180.0, 190.0, 200.0])
+    assert heading_floor(south) == 0.0
+    assert heading_floor(np.zeros(0)) == 0.0
 
 
 def _north_going_analysis():
@@ -115,24 +110,10 @@ def _north_going_analysis():
     return analyze(scan_tlog_bytes(bytes(out), WANTED_TYPES))
 
 
-def test_a_north_going_run_is_drawn_in_one_piece_with_the_legend_beside() -> None:
-    a = _north_going_analysis()
-    fig = timeseries_figure(a, "north")
-    ax_h = fig.axes[0]
-    lo, hi = ax_h.get_ylim()
-    assert (lo, hi) == pytest.approx((-180.0, 180.0), abs=2.0)
-    [line] = [ln for ln in ax_h.get_lines() if str(ln.get_label()).startswith("achieved")]
-    y = np.asarray(line.get_ydata(), dtype=float)
+def test_a_north_going_run_is_drawn_in_one_piece() -> None:
+    p = timeseries_plan(_north_going_analysis())
+    assert p.heading_ylim == (-180.0, 180.0)
+    assert p.heading is not None
+    y = p.heading[1]
     assert np.isfinite(y).all()  # never broken at the 0/360 seam
     assert float(np.abs(y).max()) == pytest.approx(10.0, abs=0.5)
-    labels = [t.get_text() for t in ax_h.get_yticklabels()]
-    assert "0" in labels and "270" in labels and "90" in labels
-    fig.canvas.draw()
-    for ax in fig.axes:
-        legend = ax.get_legend()
-        if legend is not None:
-            assert legend.get_window_extent().x0 >= ax.get_window_extent().x1  # off the data
-    track = track_figure(a, "track")
-    track.canvas.draw()
-    ax = track.axes[0]
-    assert ax.get_legend().get_window_extent().x0 >= ax.get_window_extent().x1
