@@ -117,8 +117,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _analyze_parser() -> argparse.ArgumentParser:
+    """The parser with only `analyze`: a log analysis needs none of the service's and the
+    simulator's imports (asyncio, yaml), which are a tenth of its run on a small log."""
+    from papf_companion.analysis import command as analysis_command
+
+    parser = argparse.ArgumentParser(prog="papf-companion", description=__doc__)
+    analysis_command.register(parser.add_subparsers(dest="command", required=True))
+    return parser
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    words = sys.argv[1:] if argv is None else argv
+    parser = _analyze_parser() if words[:1] == ["analyze"] else build_parser()
+    args = parser.parse_args(argv)
     try:
         return int(args.func(args))
     except ConfigError as exc:

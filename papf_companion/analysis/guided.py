@@ -22,7 +22,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from pymavlink import quaternion
 
 from papf_companion.analysis.angles import wrap_pi, wrap_pi_array
 from papf_companion.analysis.defaults import TARGET_TYPES
@@ -98,6 +97,14 @@ def value_at(series: Sequence[tuple[float, float]], t_s: float) -> float | None:
     return best
 
 
+def quaternion_yaw(w: float, x: float, y: float, z: float) -> float:
+    """The yaw (NED, rad) of a MAVLink attitude quaternion, as pymavlink's Quaternion.euler[2]
+    gives it (normalised first), without building its matrices per target."""
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
 def _attitude_target(msg: Any, t: float, wp_speed: float | None) -> Target:
     mask = int(msg.type_mask)
     heading = None
@@ -107,10 +114,9 @@ def _attitude_target(msg: Any, t: float, wp_speed: float | None) -> Target:
     elif not mask & ATT_IGNORE_YAW_RATE:
         kind = "turn_rate"
     else:
-        q = [float(v) for v in msg.q]
-        if all(math.isfinite(v) for v in q) and any(q):
-            yaw_ned = quaternion.Quaternion(q).euler[2]
-            heading = wrap_pi(math.pi / 2 - float(yaw_ned))
+        w, x, y, z = (float(v) for v in msg.q)
+        if all(math.isfinite(v) for v in (w, x, y, z)) and any((w, x, y, z)):
+            heading = wrap_pi(math.pi / 2 - quaternion_yaw(w, x, y, z))
     speed = None
     if not mask & ATT_IGNORE_THROTTLE and wp_speed is not None and math.isfinite(msg.thrust):
         speed = max(-1.0, min(1.0, float(msg.thrust))) * wp_speed

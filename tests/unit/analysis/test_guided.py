@@ -169,3 +169,14 @@ def test_the_step_method_is_named_when_there_are_steps() -> None:
     assert out is not None
     r = out["response"]
     assert r["lag_method"] == "step onsets" and r["lag_s"] == r["delay_s"]["median"]
+
+
+def test_quaternion_yaw_is_pymavlinks() -> None:
+    from pymavlink import quaternion
+
+    from papf_companion.analysis.guided import quaternion_yaw
+
+    rng = np.random.default_rng(4)
+    for q in rng.normal(size=(200, 4)):
+        expected = float(quaternion.Quaternion(list(q / np.linalg.norm(q))).euler[2])
+        assert quaternion_yaw(*q) == pytest.approx(expected, abs=1e-9)
