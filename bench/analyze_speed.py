@@ -13,10 +13,10 @@ Each repeat runs every (file, tool) triple once, in a fresh random order, so mac
 all alike; the figure per pair is the median over repeats. Messages are the records pymavlink
 decodes (BAD_DATA excluded), the same count for both tools. Throughput and the ratio to
 mavlogdump's are reported per file and in total (all messages over the sum of the median
-times), for the default command and for --no-figures alike. The target is a total ratio of at
-least 2, start-up included; the verdict is given for both commands. Each tool's fixed start-up
-(a one-record tlog) is measured too, and throughput without it shown, since on small logs the
-start-up is a large part of either tool's time.
+times), for the default command and for --no-figures alike. The targets are a total ratio of
+at least 2 with the figures and 2.5 without, start-up included; the verdict is given for
+both. Each tool's fixed start-up (a one-record tlog) is measured too, and throughput without
+it shown, since on small logs the start-up is a large part of either tool's time.
 
     .venv/bin/python bench/analyze_speed.py            # table
     .venv/bin/python bench/analyze_speed.py --json     # one JSON object
@@ -40,7 +40,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from papf_companion.analysis.tlog import read_tlog
 
-TARGET_RATIO = 2.0
+TARGET_RATIO = {"analyze": 2.0, "analyze_no_figures": 2.5}
+"""Total throughput over mavlogdump's, start-up included: with the two figures, and without."""
 TEST_TLOGS = Path(__file__).resolve().parents[1] / "tests" / "data" / "tlogs"
 SEED = 20240612
 TOOLS = ("mavlogdump", "analyze", "analyze_no_figures")
@@ -119,9 +120,9 @@ def run(logs: list[Path], repeats: int) -> dict[str, object]:
         result[f"{tool}_ratio"] = round(ratio, 2)
         result[f"{tool}_ratio_without_startup"] = (round(net["mavlogdump"] / net[tool], 2)
                                                    if measurable else None)
-        result[f"{tool}_meets_target"] = bool(ratio >= TARGET_RATIO)
+        result[f"{tool}_meets_target"] = bool(ratio >= TARGET_RATIO[tool])
     result.update({"startup_s": {tool: round(v, 3) for tool, v in startup.items()},
-                   "target_ratio": TARGET_RATIO, "files": per_file, "_repeats": repeats})
+                   "target_ratio": dict(TARGET_RATIO), "files": per_file, "_repeats": repeats})
     return result
 
 
@@ -156,10 +157,12 @@ def print_table(r: dict[str, object]) -> None:
               f"{r['analyze_ratio_without_startup']:.2f}), --no-figures "
               f"{r['analyze_no_figures_msgs_per_s_without_startup']} msg/s (ratio "
               f"{r['analyze_no_figures_ratio_without_startup']:.2f})")
+    targets = r["target_ratio"]
+    assert isinstance(targets, dict)
     for tool in ANALYZE_TOOLS:
         verdict = "meets" if r[f"{tool}_meets_target"] else "misses"
         print(f"{LABELS[tool]}: {r[f'{tool}_ratio']:.2f}x mavlogdump's total throughput "
-              f"(start-up included): {verdict} the >= {r['target_ratio']:g}x target")
+              f"(start-up included): {verdict} the >= {targets[tool]:g}x target")
 
 
 def main(argv: list[str] | None = None) -> int:
