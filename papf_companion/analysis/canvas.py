@@ -79,7 +79,7 @@ class LegendEntry:
     label: str
     colour: Colour
     kind: str = "line"
-    """"line", "dash", "thick", "patch" or a marker ("o", "s", ">")."""
+    """"line", "dash", "thick", "patch" or a marker ("o", "O" a ring, "s", ">")."""
     alpha: float = 1.0
 
 
@@ -160,6 +160,8 @@ def marker(draw: ImageDraw.ImageDraw, x: float, y: float, kind: str, r: float,
     """A marker centred on (x, y) in drawing pixels; ">" points along angle_rad (screen)."""
     if kind == "o":
         draw.ellipse((x - r, y - r, x + r, y + r), fill=fill, outline=outline, width=SCALE)
+    elif kind == "O":  # a ring: what lies under it stays visible
+        draw.ellipse((x - r, y - r, x + r, y + r), outline=fill, width=2 * SCALE)
     elif kind == "s":
         draw.rectangle((x - r, y - r, x + r, y + r), fill=fill, outline=outline, width=SCALE)
     else:

@@ -35,8 +35,8 @@ GAP_MEDIANS = 10.0
 times their usual spacing, and at least GAP_MIN_S."""
 MIN_SPEED_SPAN_MPS = 1.0
 """The speed axis spans at least this much, so centimetre noise at rest looks like rest."""
-AT_REST_SHARE = 0.01
-"""A mode whose stretch of track spans less than this share of the map is listed "at rest"."""
+SHORT_SHARE = 0.01
+"""A mode whose stretch of track spans less than this share of the map is listed "(short)"."""
 ARROWS = 10
 """Direction arrows along the track, evenly by distance."""
 ARMED_SHARE = (0.0, 0.04)
@@ -441,9 +441,9 @@ def track_plan(a: Analysis, title: str | None = None) -> TrackPlan:
     for seg, label in plan.segments:
         size = float(np.hypot(*(seg.max(axis=0) - seg.min(axis=0))))
         extent[label] = max(extent.get(label, 0.0), size)
-    plan.legend = [LegendEntry(m if e >= AT_REST_SHARE * view else f"{m} (at rest)",
+    plan.legend = [LegendEntry(m if e >= SHORT_SHARE * view else f"{m} (short)",
                                colours[m], "thick") for m, e in extent.items()]
-    plan.legend += [LegendEntry("start", "#1a9850", "o"), LegendEntry("end", "#000000", "s"),
+    plan.legend += [LegendEntry("start", "#1a9850", "O"), LegendEntry("end", "#000000", "s"),
                     LegendEntry("direction", NO_MODE_COLOUR, ">")]
     if a.obstacles:
         plan.legend.append(LegendEntry("obstacle", "#c8a165", "patch", 0.8))
@@ -494,12 +494,13 @@ def draw_track(a: Analysis, p: TrackPlan, path: str | Path) -> None:
     for seg, label in p.segments:
         ax.line(seg[:, 0], seg[:, 1], p.colours[label], 1.8)
     for x, y, angle, label in p.arrows:
-        ax.marker(x, y, ">", 4.5, p.colours[label], angle, outline="#ffffff")
+        ax.marker(x, y, ">", 5, p.colours[label], angle, outline="#000000")
     if p.start is not None and p.end is not None:
-        ax.marker(*p.start, "o", 5, "#1a9850", outline="#000000")
-        ax.text(*p.start, "start", 7, "#1a6630", dx_px=7, dy_px=-14)
-        ax.marker(*p.end, "s", 4.5, "#000000")
-        ax.text(*p.end, "end", 7, "#000000", dx_px=7, dy_px=2)
+        # A ring round the start and a small square at the end: on a loop both show.
+        ax.marker(*p.start, "O", 8, "#1a9850")
+        ax.text(*p.start, "start", 7, "#1a6630", dx_px=9, dy_px=-16)
+        ax.marker(*p.end, "s", 3.5, "#000000")
+        ax.text(*p.end, "end", 7, "#000000", dx_px=9, dy_px=4)
     if p.far_contacts:
         ax.text(x0, y0, f"{p.far_contacts} AIS contact(s) with CPA over "
                 f"{CONTACT_VIEW_M:.0f} m not framed", 7, "#555555", dx_px=6, dy_px=-16)

@@ -11,7 +11,9 @@ def _f(value: float | None, fmt: str = ".1f", unit: str = "") -> str:
 
 def _skipped(s: dict[str, Any]) -> str:
     skipped = s["bad_data"]["skipped_bytes"]
-    return f", {skipped} bytes skipped" if skipped else ""
+    share = s["log"].get("decoded_share")
+    decoded = f", {share:.2%} of the bytes decode" if share is not None and share < 0.5 else ""
+    return (f", {skipped} bytes skipped" if skipped else "") + decoded
 
 
 def _vehicle(s: dict[str, Any]) -> str:

@@ -18,6 +18,7 @@ from unit.analysis.damage import (
 from unit.analysis.logbuild import TLOG_DIR, boat_log, gcs_heartbeat, packer, record
 
 from papf_companion.analysis.errors import LogError
+from papf_companion.analysis.report import human_summary
 from papf_companion.analysis.summary import WANTED_TYPES, analyze
 from papf_companion.analysis.timebase import TIMED_TYPES
 from papf_companion.analysis.tlog import (
@@ -97,6 +98,7 @@ def test_badly_damaged_log_is_analysed(tmp_path) -> None:
     assert s["vehicle"]["type"] == "QUADROTOR"
     assert s["log"]["decoded_share"] == pytest.approx(decoded_share(scan))
     assert _kinds(s)["mostly_undecodable"] == scan.message_total > 20
+    assert f"{decoded_share(scan):.2%} of the bytes decode" in human_summary(s).splitlines()[0]
 
 
 def test_log_without_a_vehicle_is_refused_saying_so(tmp_path) -> None:

@@ -177,7 +177,7 @@ def test_track_legend_lists_only_what_is_drawn(log_analysis) -> None:
     labels = [e.label for e in track_plan(a).legend]
     assert NO_MODE not in labels
     assert not any(lab.startswith("INITIALISING") for lab in labels)  # no fix then
-    assert "GUIDED" in labels and "MANUAL (at rest)" in labels
+    assert "GUIDED" in labels and "MANUAL (short)" in labels
     assert "obstacle" not in labels  # no scenario given
 
 
