@@ -118,7 +118,8 @@ def _run(args: argparse.Namespace) -> int:
         text = json.dumps(clean_json(result.summary), indent=1, allow_nan=False)
         (out / "summary.json").write_text(text + "\n", encoding="utf-8")
         if not args.no_figures:
-            from papf_companion.analysis.figures import plot_timeseries, plot_track
+            from papf_companion.analysis.figures import plot_timeseries
+            from papf_companion.analysis.track_figure import plot_track
 
             plot_track(result, None, out / "track.png")
             plot_timeseries(result, None, out / "timeseries.png")

@@ -25,16 +25,14 @@ from unit.analysis.logbuild import (
 )
 
 from papf_companion.analysis.figures import (
-    ARROWS,
     MIN_SPEED_SPAN_MPS,
     NO_MODE,
     plot_timeseries,
-    plot_track,
     timeseries_plan,
-    track_plan,
 )
 from papf_companion.analysis.summary import WANTED_TYPES, analyze
 from papf_companion.analysis.tlog import scan_tlog_bytes
+from papf_companion.analysis.track_figure import ARROWS, plot_track, track_plan
 
 GUIDED_LOG = "sitl_boat_guided_ais.tlog"
 M_PER_DEG_LAT = 111_250.0
