@@ -80,7 +80,24 @@ def clean_json(value: Any) -> Any:
     return value
 
 
-def _run(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """The `analyze` command; exit status 0, or 2 with one line on stderr for bad input."""
+    painter = None
+    if not args.no_figures:
+        from papf_companion.analysis.painter import Painter
+
+        painter = Painter()  # imports matplotlib on another core while the log is read
+    try:
+        return _run(args, painter)
+    except (LogError, ConfigError) as exc:
+        print(f"papf-companion: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if painter is not None:
+            painter.close()
+
+
+def _run(args: argparse.Namespace, painter: Any) -> int:
     # Numpy, shapely, pymap3d and matplotlib load only once the log is read, and only what
     # this log needs: a bad argument or a file that is no tlog is reported at once.
     from papf_companion.analysis.csv_export import parse_types
@@ -117,12 +134,12 @@ def _run(args: argparse.Namespace) -> int:
         written = [out / "summary.json"]
         text = json.dumps(clean_json(result.summary), indent=1, allow_nan=False)
         (out / "summary.json").write_text(text + "\n", encoding="utf-8")
-        if not args.no_figures:
-            from papf_companion.analysis.figures import plot_timeseries
-            from papf_companion.analysis.track_figure import plot_track
+        if painter is not None:
+            from papf_companion.analysis.figures import timeseries_plan
+            from papf_companion.analysis.track_figure import track_plan
 
-            plot_track(result, None, out / "track.png")
-            plot_timeseries(result, None, out / "timeseries.png")
+            painter.draw([("track", track_plan(result), out / "track.png"),
+                          ("timeseries", timeseries_plan(result), out / "timeseries.png")])
             written += [out / "track.png", out / "timeseries.png"]
         if csv_types is not None:
             write_csv(scan, csv_types, out / "messages.csv")
@@ -132,12 +149,3 @@ def _run(args: argparse.Namespace) -> int:
     print(human_summary(result.summary))
     print("wrote " + ", ".join(str(p) for p in written))
     return 0
-
-
-def run(args: argparse.Namespace) -> int:
-    """The `analyze` command; exit status 0, or 2 with one line on stderr for bad input."""
-    try:
-        return _run(args)
-    except (LogError, ConfigError) as exc:
-        print(f"papf-companion: error: {exc}", file=sys.stderr)
-        return 2

@@ -1,8 +1,9 @@
 """The heading and speed figure, and what both figures share (mode colours, titles).
 
 Each figure is planned first (`timeseries_plan` here, `track_plan` in `track_figure`: what is
-drawn where, in data units, testable without pixels) and then drawn on the Pillow canvas
-(`analysis.canvas`).
+drawn where, in data units, testable without pixels) and then drawn with matplotlib's object
+interface (a `Figure` on the Agg canvas, no pyplot), imported only when a figure is drawn:
+`analysis.painter` does that in a process of its own while the log is read.
 Both use the same colour per flight mode (in order of first appearance), so a stretch of the
 track and its band in the time series can be matched by eye. Legends sit beside the axes and
 list only what is drawn.
@@ -14,10 +15,10 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from papf_companion.analysis.canvas import Axes, Canvas, LegendEntry, nice_ticks, tick_label
 from papf_companion.analysis.heartbeats import Span
 from papf_companion.analysis.summary import Analysis
 from papf_companion.analysis.track import enu_rad_to_compass_deg
@@ -89,6 +90,17 @@ def broken(t_s: np.ndarray, y: np.ndarray, cuts: Sequence[float] = (),
         cut |= np.abs(np.diff(y)) > wrap
     at = np.flatnonzero(cut) + 1
     return np.insert(t_s.astype(float), at, np.nan), np.insert(y.astype(float), at, np.nan)
+
+
+@dataclass
+class LegendEntry:
+    """One legend line: what is drawn, in which colour, as what."""
+
+    label: str
+    colour: str
+    kind: str = "line"
+    """"line", "dash", "thick", "patch" or a marker ("O" a ring, "s", ">")."""
+    alpha: float = 1.0
 
 
 # --- heading and speed ---------------------------------------------------------------------
@@ -243,8 +255,7 @@ def _merge(spans: list[tuple[float, float]]) -> list[tuple[float, float]]:
     return out
 
 
-def _holds_line(holds: Sequence[tuple[float, float, float]], wrap: bool
-                ) -> tuple[np.ndarray, np.ndarray]:
+def _holds_line(holds: Sequence[tuple[float, float, float]]) -> tuple[np.ndarray, np.ndarray]:
     xs: list[float] = []
     ys: list[float] = []
     for a, b, v in holds:
@@ -253,87 +264,141 @@ def _holds_line(holds: Sequence[tuple[float, float, float]], wrap: bool
     return np.array(xs), np.array(ys)
 
 
-def _time_axis(ax: Axes, xlim: tuple[float, float], labels: bool) -> np.ndarray:
-    ticks = nice_ticks(*xlim, target=10)
-    step = float(ticks[1] - ticks[0]) if ticks.size > 1 else 1.0
-    ax.ticks(ticks if labels else None, [tick_label(v, step) for v in ticks] if labels else None,
-             [], [])
-    return ticks
+def decimate(t: np.ndarray, y: np.ndarray, xlim: tuple[float, float], columns: int
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """At most four points (first, lowest, highest, last) per pixel column of each unbroken
+    piece: the drawn line looks the same, NaN breaks stay where they were, and drawing a
+    day-long log costs what a short one does."""
+    if t.size <= 4 * columns or not xlim[1] > xlim[0]:
+        return t, y
+    ok = np.isfinite(t) & np.isfinite(y)
+    piece = np.cumsum(~ok)[ok]
+    tf, yf = t[ok], y[ok]
+    col = np.clip(((tf - xlim[0]) / (xlim[1] - xlim[0]) * columns).astype(np.int64), 0,
+                  columns)
+    key = piece * (columns + 1) + col
+    if tf.size < 2 or np.any(np.diff(key) < 0):
+        return t, y  # not in time order: drawn as it is
+    starts = np.r_[0, np.flatnonzero(np.diff(key)) + 1]
+    ends = np.r_[starts[1:], tf.size] - 1
+    mid = 0.5 * (tf[starts] + tf[ends])
+    tt = np.column_stack((tf[starts], mid, mid, tf[ends]))
+    yy = np.column_stack((yf[starts], np.minimum.reduceat(yf, starts),
+                          np.maximum.reduceat(yf, starts), yf[ends]))
+    new_piece = np.r_[False, piece[starts][1:] != piece[starts][:-1]]
+    tt, yy = tt.ravel(), yy.ravel()
+    at = np.flatnonzero(new_piece) * 4
+    return np.insert(tt, at, np.nan), np.insert(yy, at, np.nan)
 
 
-def _background(ax: Axes, p: SeriesPlan) -> None:
+def legend_handles(entries: Sequence[LegendEntry]) -> list[Any]:
+    """Matplotlib legend handles for the entries (only what is drawn is listed)."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    out: list[Any] = []
+    for e in entries:
+        if e.kind == "patch":
+            out.append(Patch(facecolor=e.colour, alpha=e.alpha, label=e.label))
+        elif e.kind in ("line", "dash", "thick"):
+            out.append(Line2D([], [], color=e.colour, label=e.label,
+                              lw=2.4 if e.kind == "thick" else 1.2,
+                              ls="--" if e.kind == "dash" else "-"))
+        else:
+            ring = e.kind == "O"
+            out.append(Line2D([], [], ls="none", marker="o" if ring else e.kind,
+                              markersize=10 if ring else 7, label=e.label,
+                              markerfacecolor="none" if ring else e.colour,
+                              markeredgecolor=e.colour if ring else "#000000",
+                              markeredgewidth=2.0 if ring else 0.6))
+    return out
+
+
+def _background(ax: Any, p: SeriesPlan) -> None:
     for lo, hi, label in p.modes:
-        ax.vband(lo, hi, p.colours[label], 0.13)
+        ax.axvspan(lo, hi, color=p.colours[label], alpha=0.13, lw=0)
     for lo, hi in p.gaps:
-        ax.vband(lo, hi, GAP_COLOUR, 0.35)
+        ax.axvspan(lo, hi, color=GAP_COLOUR, alpha=0.35, lw=0)
     for lo, hi in p.armed:
-        ax.vband(lo, hi, ARMED_COLOUR, 0.55, ARMED_SHARE)
-
-
-def _marks(ax: Axes, p: SeriesPlan) -> None:
+        ax.axvspan(lo, hi, *ARMED_SHARE, color=ARMED_COLOUR, alpha=0.55, lw=0)
     for x in p.timeouts:
-        ax.vline(x, TIMEOUT, 1.0, dash=True)
+        ax.axvline(x, color=TIMEOUT, lw=1.0, ls="--")
     for x in p.reboots:
-        ax.vline(x, "#000000", 1.4, dash=True)
+        ax.axvline(x, color="#000000", lw=1.4, ls="--")
 
 
-def draw_timeseries(p: SeriesPlan, path: str | Path) -> None:
-    canvas = Canvas(1050, 620)
-    rect_h = (62, 34, 830, 300)
-    rect_v = (62, 318, 830, 572)
-    ax_h = Axes(canvas, rect_h, p.xlim, p.heading_ylim)
-    ax_v = Axes(canvas, rect_v, p.xlim, p.speed_ylim)
-    xt = nice_ticks(*p.xlim, target=10)
+SERIES_SIZE_PX = (1050, 620)
+SERIES_COLUMNS = 770
+"""Pixel columns of the time axis: what a drawn series is decimated to."""
+
+
+def draw_timeseries(p: SeriesPlan) -> Any:
+    """The heading and speed figure (a matplotlib Figure, no pyplot) of a plan."""
+    from matplotlib.figure import Figure
+
+    w, h = SERIES_SIZE_PX
+    fig = Figure(figsize=(w / 100, h / 100), dpi=100)
+    ax_h = fig.add_axes((74 / w, 1 - 300 / h, 756 / w, 266 / h))
+    ax_v = fig.add_axes((74 / w, 1 - 572 / h, 756 / w, 254 / h), sharex=ax_h)
+    ax_h.set_xlim(*p.xlim)
+    ax_h.set_ylim(*p.heading_ylim)
+    ax_v.set_ylim(*p.speed_ylim)
     ht = np.arange(p.heading_ylim[0], p.heading_ylim[1] + 1.0, 45.0)
-    vt = nice_ticks(*p.speed_ylim, target=6)
-    vt = vt[(vt >= p.speed_ylim[0]) & (vt <= p.speed_ylim[1])]
-    ax_h.grid(xt, ht)
-    ax_v.grid(xt, vt)
+    ax_h.set_yticks(ht, [COMPASS.get(int(v), f"{v % 360:.0f}") for v in ht])
+    ax_h.tick_params(labelbottom=False)
     for ax in (ax_h, ax_v):
+        ax.grid(True, color="#dddddd", lw=0.6)
+        ax.set_axisbelow(True)
+        ax.tick_params(labelsize=8)
         _background(ax, p)
     if p.heading is not None:
-        ax_h.line(*p.heading, ACHIEVED, 1.0)
-    ax_h.line(*_holds_line(p.heading_holds, True), COMMANDED, 2.2)
+        ax_h.plot(*decimate(*p.heading, p.xlim, SERIES_COLUMNS), color=ACHIEVED, lw=1.0,
+                  label="achieved")
+    if p.heading_holds:
+        ax_h.plot(*_holds_line(p.heading_holds), color=COMMANDED, lw=2.2)
     if p.ground is not None and p.forward is not None:
-        ax_v.line(*p.ground, "#9aa5b1", 1.0)
-        ax_v.line(*p.forward, ACHIEVED, 1.0)
-    ax_v.line(*_holds_line(p.speed_holds, False), COMMANDED, 2.2)
-    for ax in (ax_h, ax_v):
-        _marks(ax, p)
+        ax_v.plot(*decimate(*p.ground, p.xlim, SERIES_COLUMNS), color="#9aa5b1", lw=1.0,
+                  label="ground speed")
+        ax_v.plot(*decimate(*p.forward, p.xlim, SERIES_COLUMNS), color=ACHIEVED, lw=1.0,
+                  label="achieved")
+    if p.speed_holds:
+        ax_v.plot(*_holds_line(p.speed_holds), color=COMMANDED, lw=2.2)
     for key, ax in (("heading", ax_h), ("speed", ax_v)):
         if key in p.notes:
-            ax.note(p.notes[key])
-    canvas.clip()
-    ax_h.finish()
-    ax_v.finish()
-    ax_h.ticks(None, None, ht, [COMPASS.get(int(v), f"{v % 360:.0f}") for v in ht])
-    step = float(vt[1] - vt[0]) if vt.size > 1 else 1.0
-    ax_v.ticks(None, None, vt, [tick_label(v, step) for v in vt])
-    _time_axis(ax_v, p.xlim, True)
-    canvas.vertical_text(14, (rect_h[1] + rect_h[3]) / 2, "heading (deg, compass)")
-    canvas.vertical_text(14, (rect_v[1] + rect_v[3]) / 2, "speed (m/s)")
-    canvas.text((rect_v[0] + rect_v[2]) / 2, rect_v[3] + 20,
-                "time since the start of the log (s, vehicle clock)", 8, anchor="ma")
-    canvas.text(rect_h[0], 10, p.title, 9, bold=True)
-    entries_h = []
+            ax.text(0.5, 0.5, p.notes[key], transform=ax.transAxes, ha="center", va="center",
+                    fontsize=10, color="#555555")
+    ax_h.set_ylabel("heading (deg, compass)", fontsize=9)
+    ax_v.set_ylabel("speed (m/s)", fontsize=9)
+    ax_v.set_xlabel("time since the start of the log (s, vehicle clock)", fontsize=8)
+    fig.text(74 / w, 1 - 10 / h, p.title, fontsize=9, fontweight="bold", va="top")
+    kw = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "fontsize": 7.5,
+          "frameon": False, "borderaxespad": 0.0}
+    ax_h.legend(handles=legend_handles(heading_legend(p)), **kw)
+    ax_v.legend(handles=legend_handles(speed_legend(p)), **kw)
+    return fig
+
+
+def heading_legend(p: SeriesPlan) -> list[LegendEntry]:
+    entries = []
     if p.heading is not None:
-        entries_h.append(LegendEntry(f"achieved ({p.heading_source})", ACHIEVED))
+        entries.append(LegendEntry(f"achieved ({p.heading_source})", ACHIEVED))
     if p.heading_holds:
-        entries_h.append(LegendEntry("commanded", COMMANDED, "thick"))
-    entries_h += _band_entries(p)
-    canvas.legend(rect_h[2] + 10, rect_h[1], entries_h)
-    entries_v = []
+        entries.append(LegendEntry("commanded", COMMANDED, "thick"))
+    return entries + _band_entries(p)
+
+
+def speed_legend(p: SeriesPlan) -> list[LegendEntry]:
+    entries = []
     if p.ground is not None:
-        entries_v += [LegendEntry("ground speed", "#9aa5b1"),
-                      LegendEntry("achieved (along heading)", ACHIEVED)]
+        entries += [LegendEntry("ground speed", "#9aa5b1"),
+                    LegendEntry("achieved (along heading)", ACHIEVED)]
     if p.speed_holds:
-        entries_v.append(LegendEntry("commanded", COMMANDED, "thick"))
+        entries.append(LegendEntry("commanded", COMMANDED, "thick"))
     if p.timeouts:
-        entries_v.append(LegendEntry("guided timeout", TIMEOUT, "dash"))
+        entries.append(LegendEntry("guided timeout", TIMEOUT, "dash"))
     if p.reboots:
-        entries_v.append(LegendEntry("reboot", "#000000", "dash"))
-    canvas.legend(rect_v[2] + 10, rect_v[1], entries_v)
-    canvas.save(path)
+        entries.append(LegendEntry("reboot", "#000000", "dash"))
+    return entries
 
 
 def _band_entries(p: SeriesPlan) -> list[LegendEntry]:
@@ -349,7 +414,17 @@ def _band_entries(p: SeriesPlan) -> list[LegendEntry]:
     return out
 
 
+PNG_OPTIONS = {"compress_level": 1}
+"""zlib level 1: several times quicker than the default 6; flat-coloured figures pack well."""
+
+
+def save_png(fig: Any, path: str | Path) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig).print_png(str(path), pil_kwargs=PNG_OPTIONS)
+
+
 def plot_timeseries(a: Analysis, title: str | None, path: str | Path) -> None:
     """Write the heading and speed figure as a PNG."""
-    draw_timeseries(timeseries_plan(a, title), path)
+    save_png(draw_timeseries(timeseries_plan(a, title)), path)
 

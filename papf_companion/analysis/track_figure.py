@@ -1,7 +1,8 @@
 """The track figure: own track by mode over obstacles and AIS contacts, with its direction.
 
-Planned first (`track_plan`: what is drawn where, in local metres) and then drawn on the
-Pillow canvas; the legend lists only what is drawn.
+Planned first (`track_plan`: what is drawn where, in local metres, with everything the
+drawing needs, so a plan can be handed to the drawing process) and then drawn with matplotlib;
+the legend lists only what is drawn.
 """
 
 from __future__ import annotations
@@ -9,17 +10,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from papf_companion.analysis.canvas import Axes, Canvas, LegendEntry, nice_ticks, tick_label
 from papf_companion.analysis.figures import (
     NO_MODE,
     NO_MODE_COLOUR,
     TIMEOUT,
+    LegendEntry,
     clock_title,
+    legend_handles,
     mode_colours,
     mode_runs,
+    save_png,
 )
 from papf_companion.analysis.heartbeats import mode_at
 from papf_companion.analysis.summary import Analysis
@@ -32,6 +36,20 @@ SHORT_SHARE = 0.01
 """A mode whose stretch of track spans less than this share of the map is listed "(short)"."""
 ARROWS = 10
 """Direction arrows along the track, evenly by distance."""
+TRACK_SIZE_PX = (850, 590)
+
+
+@dataclass
+class ContactLine:
+    """An AIS contact as drawn: its reported positions and, when framed, its CPA."""
+
+    name: str
+    xy: np.ndarray
+    heading_rad: float | None
+    """Direction of its last report (ENU), None with a single report."""
+    cpa: tuple[tuple[float, float], tuple[float, float]] | None = None
+    """(own position, contact position) at the CPA, local metres."""
+    cpa_m: float = 0.0
 
 
 @dataclass
@@ -48,6 +66,9 @@ class TrackPlan:
     colours: dict[str, str] = field(default_factory=dict)
     legend: list[LegendEntry] = field(default_factory=list)
     far_contacts: int = 0
+    obstacles: list[tuple[np.ndarray, str, tuple[float, float]]] = field(default_factory=list)
+    """Outline (N, 2), name and a point inside for the name."""
+    contacts: list[ContactLine] = field(default_factory=list)
 
 
 def _bounds(a: Analysis) -> tuple[float, float, float, float]:
@@ -99,6 +120,22 @@ def _arrows(xy: np.ndarray, labels: np.ndarray) -> list[tuple[float, float, floa
     return out
 
 
+def _contact_line(a: Analysis, contact: Any, cxy: np.ndarray, doc: dict[str, Any]
+                  ) -> ContactLine:
+    heading = None
+    if len(cxy) >= 2:
+        d = cxy[-1] - cxy[-2]
+        heading = math.atan2(float(d[1]), float(d[0]))
+    line = ContactLine(str(contact.name or contact.mmsi), np.asarray(cxy, float), heading)
+    cpa = doc.get("cpa")
+    if cpa and cpa["distance_m"] <= CONTACT_VIEW_M and a.frame is not None:
+        own = a.frame.to_local(cpa["own"]["lat_deg"], cpa["own"]["lon_deg"])
+        oth = a.frame.to_local(cpa["contact"]["lat_deg"], cpa["contact"]["lon_deg"])
+        line.cpa = ((float(own[0]), float(own[1])), (float(oth[0]), float(oth[1])))
+        line.cpa_m = float(cpa["distance_m"])
+    return line
+
+
 def track_plan(a: Analysis, title: str | None = None) -> TrackPlan:
     """What the track figure shows; the legend lists only what is drawn."""
     colours = mode_colours(a.modes)
@@ -129,71 +166,78 @@ def track_plan(a: Analysis, title: str | None = None) -> TrackPlan:
     if any((doc.get("cpa") or {}).get("distance_m", math.inf) <= CONTACT_VIEW_M
            for _c, _xy, doc in a.contacts):
         plan.legend.append(LegendEntry("CPA", TIMEOUT, "dash"))
+    plan.obstacles = [(np.asarray(poly.exterior.coords), name,
+                       (poly.representative_point().x, poly.representative_point().y))
+                      for poly, name in zip(a.obstacles, a.obstacle_names, strict=True)]
+    plan.contacts = [_contact_line(a, c, cxy, doc) for c, cxy, doc in a.contacts]
     plan.far_contacts = sum(1 for _c, _xy, doc in a.contacts
                             if doc.get("cpa") and doc["cpa"]["distance_m"] > CONTACT_VIEW_M)
     return plan
 
 
-def draw_track(a: Analysis, p: TrackPlan, path: str | Path) -> None:
-    canvas = Canvas(850, 590)
-    rect = (70, 34, 660, 34 + 590 / MAP_ASPECT)
-    canvas.text(rect[0], 10, p.title, 9, bold=True)
+def draw_track(p: TrackPlan) -> Any:
+    """The track figure (a matplotlib Figure, no pyplot) of a plan."""
+    from matplotlib.figure import Figure
+
+    w, h = TRACK_SIZE_PX
+    fig = Figure(figsize=(w / 100, h / 100), dpi=100)
+    fig.text(70 / w, 1 - 10 / h, p.title, fontsize=9, fontweight="bold", va="top")
+    map_h = 590 / MAP_ASPECT
+    ax = fig.add_axes((70 / w, 1 - (34 + map_h) / h, 590 / w, map_h / h))
     if p.bounds is None:
-        canvas.text(425, 325, "no position in this log", 12, anchor="mm")
-        canvas.save(path)
-        return
+        ax.set_axis_off()
+        ax.text(0.5, 0.5, "no position in this log", transform=ax.transAxes, ha="center",
+                va="center", fontsize=12)
+        return fig
     x0, y0, x1, y1 = p.bounds
-    ax = Axes(canvas, rect, (x0, x1), (y0, y1))
-    xt = nice_ticks(x0, x1, 7)
-    yt = nice_ticks(y0, y1, 6)
-    xt, yt = xt[(xt >= x0) & (xt <= x1)], yt[(yt >= y0) & (yt <= y1)]
-    ax.grid(xt, yt)
-    for poly, name in zip(a.obstacles, a.obstacle_names, strict=True):
-        ox, oy = poly.exterior.xy
-        ax.fill(np.asarray(ox), np.asarray(oy), "#c8a165", 0.8, "#6b4f2a")
-        c = poly.representative_point()
-        ax.text(c.x, c.y, name, 7, "#3b2a10", anchor="mm")
-    for contact, cxy, doc in a.contacts:
-        ax.line(cxy[:, 0], cxy[:, 1], "#555555", 0.9, dash=True)
-        if len(cxy) >= 2:
-            d = cxy[-1] - cxy[-2]
-            ax.marker(cxy[-1, 0], cxy[-1, 1], ">", 3.5, "#555555", math.atan2(d[1], d[0]))
-        cpa = doc.get("cpa")
-        if cpa and cpa["distance_m"] <= CONTACT_VIEW_M and a.frame is not None:
-            own = a.frame.to_local(cpa["own"]["lat_deg"], cpa["own"]["lon_deg"])
-            oth = a.frame.to_local(cpa["contact"]["lat_deg"], cpa["contact"]["lon_deg"])
-            ax.line(np.array([own[0], oth[0]]), np.array([own[1], oth[1]]), TIMEOUT, 1.0,
-                    dash=True)
-            name = contact.name or str(contact.mmsi)
-            ax.text(oth[0], oth[1], f"{name}", 6.5, "#555555", dx_px=4, dy_px=-10)
-            ax.text(oth[0], oth[1], f"CPA {cpa['distance_m']:.0f} m", 6.5, "#555555",
-                    dx_px=4, dy_px=0)
-    for seg, label in p.segments:
-        ax.line(seg[:, 0], seg[:, 1], p.colours[label], 1.8)
-    for x, y, angle, label in p.arrows:
-        ax.marker(x, y, ">", 5, p.colours[label], angle, outline="#000000")
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal", adjustable="box")
+    ax.grid(True, color="#dddddd", lw=0.6)
+    ax.set_axisbelow(True)
+    ax.tick_params(labelsize=8)
+    for xy, name, (cx, cy) in p.obstacles:
+        ax.fill(xy[:, 0], xy[:, 1], facecolor="#c8a165", alpha=0.8, edgecolor="#6b4f2a")
+        ax.text(cx, cy, name, fontsize=7, color="#3b2a10", ha="center", va="center")
+    for c in p.contacts:
+        ax.plot(c.xy[:, 0], c.xy[:, 1], color="#555555", lw=0.9, ls="--")
+        if c.heading_rad is not None:
+            ax.plot(*c.xy[-1], ls="none", marker=(3, 0, math.degrees(c.heading_rad) - 90.0),
+                    markersize=7, color="#555555")
+        if c.cpa is not None:
+            (ox, oy), (cx, cy) = c.cpa
+            ax.plot([ox, cx], [oy, cy], color=TIMEOUT, lw=1.0, ls="--")
+            ax.annotate(f"{c.name}\nCPA {c.cpa_m:.0f} m", (cx, cy), xytext=(4, 0),
+                        textcoords="offset points", fontsize=6.5, color="#555555", va="center")
+    from matplotlib.collections import LineCollection
+
+    ax.add_collection(LineCollection([seg for seg, _label in p.segments], linewidths=1.8,
+                                     colors=[p.colours[label] for _seg, label in p.segments]))
+    if p.arrows:
+        arr = np.array([(x, y, ang) for x, y, ang, _label in p.arrows])
+        ax.quiver(arr[:, 0], arr[:, 1], np.cos(arr[:, 2]), np.sin(arr[:, 2]),
+                  color=[p.colours[label] for *_xya, label in p.arrows], pivot="mid",
+                  angles="xy", scale=70, width=0.0035, headwidth=4, headlength=5,
+                  headaxislength=4.5, edgecolor="#000000", linewidth=0.5, zorder=4)
     if p.start is not None and p.end is not None:
         # A ring round the start and a small square at the end: on a loop both show.
-        ax.marker(*p.start, "O", 8, "#1a9850")
-        ax.text(*p.start, "start", 7, "#1a6630", dx_px=9, dy_px=-16)
-        ax.marker(*p.end, "s", 3.5, "#000000")
-        ax.text(*p.end, "end", 7, "#000000", dx_px=9, dy_px=4)
+        ax.plot(*p.start, ls="none", marker="o", markersize=14, markerfacecolor="none",
+                markeredgecolor="#1a9850", markeredgewidth=2.2, zorder=5)
+        ax.annotate("start", p.start, xytext=(9, 8), textcoords="offset points", fontsize=7,
+                    color="#1a6630")
+        ax.plot(*p.end, ls="none", marker="s", markersize=6, color="#000000", zorder=6)
+        ax.annotate("end", p.end, xytext=(9, -10), textcoords="offset points", fontsize=7)
     if p.far_contacts:
-        ax.text(x0, y0, f"{p.far_contacts} AIS contact(s) with CPA over "
-                f"{CONTACT_VIEW_M:.0f} m not framed", 7, "#555555", dx_px=6, dy_px=-16)
-    canvas.clip()
-    ax.finish()
-    sx, sy = float(xt[1] - xt[0]) if xt.size > 1 else 1.0, float(yt[1] - yt[0]) \
-        if yt.size > 1 else 1.0
-    ax.ticks(xt, [tick_label(v, sx) for v in xt], yt, [tick_label(v, sy) for v in yt])
-    canvas.text((rect[0] + rect[2]) / 2, rect[3] + 20, "east (m)", 8, anchor="ma")
-    canvas.vertical_text(16, (rect[1] + rect[3]) / 2, "north (m)")
-    canvas.legend(rect[2] + 12, rect[1], p.legend)
-    canvas.save(path)
+        ax.text(0.01, 0.01, f"{p.far_contacts} AIS contact(s) with CPA over "
+                f"{CONTACT_VIEW_M:.0f} m not framed", transform=ax.transAxes, fontsize=7,
+                color="#555555")
+    ax.set_xlabel("east (m)", fontsize=8)
+    ax.set_ylabel("north (m)", fontsize=8)
+    ax.legend(handles=legend_handles(p.legend), loc="upper left", bbox_to_anchor=(1.02, 1.0),
+              fontsize=7.5, frameon=False, borderaxespad=0.0)
+    return fig
 
 
 def plot_track(a: Analysis, title: str | None, path: str | Path) -> None:
     """Write the track figure as a PNG."""
-    draw_track(a, track_plan(a, title), path)
-
-
+    save_png(draw_track(track_plan(a, title)), path)

@@ -10,7 +10,6 @@ import math
 
 import numpy as np
 import pytest
-from PIL import Image
 from unit.analysis.damage import resend_block
 from unit.analysis.logbuild import (
     T0_US,
@@ -27,12 +26,16 @@ from unit.analysis.logbuild import (
 from papf_companion.analysis.figures import (
     MIN_SPEED_SPAN_MPS,
     NO_MODE,
+    SERIES_COLUMNS,
+    decimate,
+    draw_timeseries,
     plot_timeseries,
     timeseries_plan,
 )
+from papf_companion.analysis.painter import Painter
 from papf_companion.analysis.summary import WANTED_TYPES, analyze
 from papf_companion.analysis.tlog import scan_tlog_bytes
-from papf_companion.analysis.track_figure import ARROWS, plot_track, track_plan
+from papf_companion.analysis.track_figure import ARROWS, draw_track, plot_track, track_plan
 
 GUIDED_LOG = "sitl_boat_guided_ais.tlog"
 M_PER_DEG_LAT = 111_250.0
@@ -48,6 +51,22 @@ def _spans_no_gap(t: np.ndarray, y: np.ndarray, lo: float, hi: float) -> bool:
     a, b = t[:-1], t[1:]
     across = ok[:-1] & ok[1:] & (a <= lo + 1e-6) & (b >= hi - 1e-6)
     return not across.any()
+
+
+def _legend(ax) -> list[str]:
+    legend = ax.get_legend()
+    return [t.get_text() for t in legend.get_texts()] if legend else []
+
+
+def _line(ax, label: str):
+    return next(line for line in ax.get_lines() if line.get_label() == label)
+
+
+def _png_size(path) -> tuple[int, int]:
+    import matplotlib.image
+
+    height, width = matplotlib.image.imread(path).shape[:2]
+    return width, height
 
 
 # --- 6: timeseries.png ---------------------------------------------------------------------
@@ -111,9 +130,13 @@ def test_a_panel_without_data_says_so(tmp_path) -> None:
     p = timeseries_plan(a)
     assert p.ground is None and "no speed" in p.notes["speed"]
     assert "heading" not in p.notes
+    ax_h, ax_v = draw_timeseries(p).axes
+    assert [t.get_text() for t in ax_v.texts] == [p.notes["speed"]]
+    assert not ax_h.texts
+    assert "ground speed" not in _legend(ax_v)
     plot_timeseries(a, None, tmp_path / "ts.png")
     plot_track(a, None, tmp_path / "track.png")
-    assert Image.open(tmp_path / "ts.png").size == (1050, 620)
+    assert _png_size(tmp_path / "ts.png") == (1050, 620)
 
 
 def test_speed_axis_of_a_boat_at_rest_is_not_magnified() -> None:
@@ -166,8 +189,13 @@ def test_arrows_show_the_way_round_a_loop(tmp_path) -> None:
     assert math.dist(p.start, p.end) < 1.0  # a loop: start and end drawn apart by marker
     kinds = {e.label: e.kind for e in p.legend}
     assert kinds["start"] != kinds["end"]
+    ax = draw_track(p).axes[0]
+    assert len(ax.collections[-1].get_offsets()) == ARROWS  # one quiver of the arrows
+    markers = {line.get_marker(): line.get_xydata()[0] for line in ax.get_lines()}
+    assert markers["o"] == pytest.approx(p.start) and markers["s"] == pytest.approx(p.end)
+    assert _legend(ax) == [e.label for e in p.legend]
     plot_track(a, None, tmp_path / "loop.png")
-    assert Image.open(tmp_path / "loop.png").size == (850, 590)
+    assert _png_size(tmp_path / "loop.png") == (850, 590)
 
 
 def test_track_legend_lists_only_what_is_drawn(log_analysis) -> None:
@@ -193,3 +221,56 @@ def test_no_heartbeat_entry_only_with_such_a_segment() -> None:
     labels = [e.label for e in track_plan(_analysis(bytes(recs) + later)).legend]
     assert NO_MODE in labels
     assert NO_MODE not in [e.label for e in track_plan(_analysis(data)).legend]
+
+
+# --- drawn with matplotlib -----------------------------------------------------------------
+def test_the_drawn_figure_shows_the_plan(log_analysis) -> None:
+    p = timeseries_plan(log_analysis(GUIDED_LOG))
+    fig = draw_timeseries(p)
+    ax_h, ax_v = fig.axes
+    assert ax_h.get_xlim() == pytest.approx(p.xlim)
+    assert ax_h.get_ylim() == pytest.approx(p.heading_ylim)
+    assert ax_v.get_ylim() == pytest.approx(p.speed_ylim)
+    labels = [t.get_text() for t in ax_h.get_yticklabels()]
+    assert "0 N" in labels and "90 E" in labels  # compass ticks, north at a gridline
+    assert _legend(ax_h)[:2] == ["achieved (ATTITUDE)", "commanded"]
+    assert {m for _lo, _hi, m in p.modes} <= set(_legend(ax_h))
+    assert "guided timeout" in _legend(ax_v)
+    achieved = _line(ax_h, "achieved").get_ydata()
+    assert np.nanmin(achieved) == pytest.approx(np.nanmin(p.heading[1]))
+    assert p.title in [t.get_text() for t in fig.texts]
+
+
+def test_a_drawn_line_is_broken_at_the_gap() -> None:
+    a = _analysis(boat_log(400, vehicle=lambda i: not 150 <= i < 327))
+    p = timeseries_plan(a)
+    ground = _line(draw_timeseries(p).axes[1], "ground speed")
+    t, v = ground.get_xdata(), ground.get_ydata()
+    assert np.isnan(v).sum() == 1
+    assert _spans_no_gap(t, v, 14.9 - p.t0_s + 1.0, 32.7 - p.t0_s + 1.0)
+
+
+def test_decimation_keeps_the_breaks_and_the_envelope() -> None:
+    t = np.linspace(0.0, 1000.0, 200_001)
+    y = np.sin(t) + 0.001 * t
+    t, y = t.copy(), y.copy()
+    y[50_000] = np.nan  # a break
+    dt, dy = decimate(t, y, (0.0, 1000.0), SERIES_COLUMNS)
+    assert dt.size <= 4 * (SERIES_COLUMNS + 1) + 4 + 1  # the break splits a column, and its NaN
+    assert np.isnan(dy).sum() == 1
+    assert _spans_no_gap(dt, dy, t[49_999], t[50_001])
+    assert np.nanmax(dy) == pytest.approx(np.nanmax(y)) and np.nanmin(dy) == np.nanmin(y)
+    assert np.all(np.diff(dt[np.isfinite(dt)]) >= 0)
+    few = np.arange(10.0)
+    assert decimate(few, few, (0.0, 9.0), SERIES_COLUMNS)[0] is few  # short: as it is
+
+
+def test_the_drawing_process_writes_both_figures(log_analysis, tmp_path) -> None:
+    a = log_analysis(GUIDED_LOG)
+    painter = Painter()
+    painter.draw([("track", track_plan(a), tmp_path / "track.png"),
+                  ("timeseries", timeseries_plan(a), tmp_path / "ts.png")])
+    assert _png_size(tmp_path / "track.png") == (850, 590)
+    assert _png_size(tmp_path / "ts.png") == (1050, 620)
+    with pytest.raises(OSError):
+        Painter().draw([("track", track_plan(a), tmp_path / "missing" / "track.png")])
