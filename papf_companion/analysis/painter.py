@@ -10,6 +10,8 @@ Where no process can be started, the figures are drawn in this one.
 from __future__ import annotations
 
 import multiprocessing
+import os
+import pickle
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
@@ -56,9 +58,38 @@ def draw(jobs: list[tuple[str, Any, Path]]) -> None:
         save_png(draw_timeseries(plan) if kind == "timeseries" else draw_track(plan), path)
 
 
+def _draw_apart(jobs: list[tuple[str, Any, Path]]) -> None:
+    """Draw the first figure in a forked copy of this process and the rest here: on two cores
+    both figures take the time of the slower one. Errors are raised here either way."""
+    if len(jobs) < 2 or not hasattr(os, "fork"):
+        draw(jobs)
+        return
+    read_fd, write_fd = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the copy: one figure, then a report of how it went
+        os.close(read_fd)
+        status = 0
+        try:
+            draw(jobs[:1])
+        except BaseException as exc:
+            os.write(write_fd, pickle.dumps(exc))
+            status = 1
+        os._exit(status)
+    os.close(write_fd)
+    try:
+        draw(jobs[1:])
+    finally:
+        with os.fdopen(read_fd, "rb") as report:
+            text = report.read()
+        os.waitpid(pid, 0)
+    if text:
+        raise pickle.loads(text)
+
+
 def _serve(conn: Connection) -> None:
     _imports()
-    _warm_up()
+    if not conn.poll(0):  # still reading the log: time to load the fonts too
+        _warm_up()
     try:
         jobs = conn.recv()
     except EOFError:
@@ -66,7 +97,7 @@ def _serve(conn: Connection) -> None:
     if jobs is None:
         return
     try:
-        draw(jobs)
+        _draw_apart(jobs)
     except OSError as exc:
         conn.send(("OSError", exc.errno, exc.strerror or str(exc), exc.filename))
     except Exception as exc:  # reported to, and raised in, the main process

@@ -274,3 +274,6 @@ def test_the_drawing_process_writes_both_figures(log_analysis, tmp_path) -> None
     assert _png_size(tmp_path / "ts.png") == (1050, 620)
     with pytest.raises(OSError):
         Painter().draw([("track", track_plan(a), tmp_path / "missing" / "track.png")])
+    with pytest.raises(OSError):  # the figure drawn in a forked copy fails
+        Painter().draw([("track", track_plan(a), tmp_path / "missing" / "track.png"),
+                        ("timeseries", timeseries_plan(a), tmp_path / "ts2.png")])
