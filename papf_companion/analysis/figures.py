@@ -1,46 +1,48 @@
-"""The two figures of a log: the track over the chart, and heading and speed against time.
+"""The heading and speed figure, and what both figures share (mode colours, titles).
 
+Each figure is planned first (`timeseries_plan` here, `track_plan` in `track_figure`: what is
+drawn where, in data units, testable without pixels) and then drawn with matplotlib's object
+interface (a `Figure` on the Agg canvas, no pyplot), imported only when a figure is drawn:
+`analysis.painter` does that in a process of its own while the log is read.
 Both use the same colour per flight mode (in order of first appearance), so a stretch of the
-track and its band in the time series can be matched by eye. Legends sit beside the axes,
-never on the data. Figures are drawn on matplotlib's Agg canvas directly (no pyplot state, no
-GUI backend) with fixed margins: measuring every label for a tight layout cost more than the
-drawing itself.
+track and its band in the time series can be matched by eye. Legends sit beside the axes and
+list only what is drawn.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.patches import Patch
 
-from papf_companion.analysis.guided import Hold
-from papf_companion.analysis.heartbeats import Span, mode_at
+from papf_companion.analysis.heartbeats import Span
 from papf_companion.analysis.summary import Analysis
 from papf_companion.analysis.track import enu_rad_to_compass_deg
 
 PALETTE = ("#1f77b4", "#2ca02c", "#d62728", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2",
            "#17becf", "#bcbd22", "#7f7f7f")
 NO_MODE = "(no heartbeat)"
-DPI = 100
-MAP_ASPECT = 1.2
-"""Width over height of the map's axes."""
-CONTACT_VIEW_M = 500.0
-"""Contacts whose CPA is within this distance widen the map to show them."""
-PNG_COMPRESSION = 3
-"""zlib level: the default 6 takes twice as long for files a few per cent smaller."""
-LEGEND_BESIDE = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0,
-                 "fontsize": 7}
-
-
-def _save(fig: Figure, path: str | Path) -> None:
-    FigureCanvasAgg(fig)
-    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": PNG_COMPRESSION})
+NO_MODE_COLOUR = "#444444"
+GAP_MIN_S = 2.0
+GAP_MEDIANS = 10.0
+"""A series is broken (and the gap marked) where samples are further apart than this many
+times their usual spacing, and at least GAP_MIN_S."""
+MIN_SPEED_SPAN_MPS = 1.0
+"""The speed axis spans at least this much, so centimetre noise at rest looks like rest."""
+ARMED_SHARE = (0.0, 0.04)
+"""The armed strip: the bottom 4 % of each panel."""
+ARMED_COLOUR = "#b00020"
+GAP_COLOUR = "#808080"
+ACHIEVED = "#1f3a5f"
+COMMANDED = "#ff7f0e"
+TIMEOUT = "#d62728"
+COMPASS = {-180: "180 S", -90: "270 W", 0: "0 N", 90: "90 E", 180: "180 S", 270: "270 W",
+           360: "0 N"}
+"""Heading tick labels: compass degrees and the cardinal point, north at a gridline."""
 
 
 def mode_colours(modes: Sequence[Span]) -> dict[str, str]:
@@ -48,11 +50,11 @@ def mode_colours(modes: Sequence[Span]) -> dict[str, str]:
     for s in modes:
         if s.label not in colours:
             colours[s.label] = PALETTE[len(colours) % len(PALETTE)]
-    colours.setdefault(NO_MODE, "#444444")
+    colours.setdefault(NO_MODE, NO_MODE_COLOUR)
     return colours
 
 
-def _runs(labels: np.ndarray) -> list[tuple[int, int, str]]:
+def mode_runs(labels: np.ndarray) -> list[tuple[int, int, str]]:
     """(start, end inclusive, label) of each run of one label."""
     out: list[tuple[int, int, str]] = []
     start = 0
@@ -63,182 +65,366 @@ def _runs(labels: np.ndarray) -> list[tuple[int, int, str]]:
     return out
 
 
-def _bounds(a: Analysis) -> tuple[float, float, float, float]:
-    pts = [a.xy_m]
-    for poly in a.obstacles:
-        pts.append(np.asarray(poly.exterior.coords))
-    if a.frame is not None:
-        for _c, _cxy, doc in a.contacts:
-            cpa = doc.get("cpa")
-            if cpa and cpa["distance_m"] <= CONTACT_VIEW_M:
-                pts.append(np.array([a.frame.to_local(**cpa["contact"])]))
-    allp = np.vstack([p for p in pts if len(p)])
-    lo, hi = allp.min(axis=0), allp.max(axis=0)
-    pad = max(20.0, 0.08 * float(max(hi - lo)))
-    lo, hi = lo - pad, hi + pad
-    # Widen the narrow side so the equal-aspect map fills the axes instead of a strip.
-    width, height = hi - lo
-    centre = (lo + hi) / 2.0
-    if width < MAP_ASPECT * height:
-        width = MAP_ASPECT * height
-    else:
-        height = width / MAP_ASPECT
-    return (centre[0] - width / 2, centre[1] - height / 2, centre[0] + width / 2,
-            centre[1] + height / 2)
+def gaps(t_s: np.ndarray) -> list[tuple[float, float]]:
+    """Where a series has no samples for much longer than usual: (from, to) vehicle s."""
+    if t_s.size < 3:
+        return []
+    dt = np.diff(t_s)
+    usual = float(np.median(dt[dt > 0])) if np.any(dt > 0) else 0.0
+    limit = max(GAP_MIN_S, GAP_MEDIANS * usual)
+    return [(float(t_s[i]), float(t_s[i + 1])) for i in np.flatnonzero(dt > limit)]
 
 
-def plot_track(a: Analysis, title: str, path: str | Path) -> None:
-    """Write the track figure as a PNG."""
-    _save(track_figure(a, title), path)
+def broken(t_s: np.ndarray, y: np.ndarray, cuts: Sequence[float] = (),
+           wrap: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The series with NaN inserted at its gaps, at `cuts` (reboots) and, for an angle, where
+    it wraps (a step of more than `wrap`), so no line is drawn across any of them."""
+    if t_s.size < 2:
+        return t_s, y
+    dt = np.diff(t_s)
+    usual = float(np.median(dt[dt > 0])) if np.any(dt > 0) else 0.0
+    cut = dt > max(GAP_MIN_S, GAP_MEDIANS * usual)
+    for c in cuts:
+        cut |= (t_s[:-1] < c) & (t_s[1:] >= c)
+    if wrap is not None:
+        cut |= np.abs(np.diff(y)) > wrap
+    at = np.flatnonzero(cut) + 1
+    return np.insert(t_s.astype(float), at, np.nan), np.insert(y.astype(float), at, np.nan)
 
 
-def plot_timeseries(a: Analysis, title: str, path: str | Path) -> None:
-    """Write the heading and speed figure as a PNG."""
-    _save(timeseries_figure(a, title), path)
+@dataclass
+class LegendEntry:
+    """One legend line: what is drawn, in which colour, as what."""
+
+    label: str
+    colour: str
+    kind: str = "line"
+    """"line", "dash", "thick", "patch" or a marker ("O" a ring, "s", ">")."""
+    alpha: float = 1.0
 
 
-def track_figure(a: Analysis, title: str) -> Figure:
-    """Own track coloured by mode over obstacles, contacts and their CPA."""
-    fig = Figure(figsize=(8.5, 6.5))
-    ax = fig.add_subplot()
-    fig.subplots_adjust(left=0.1, right=0.78, bottom=0.08, top=0.94)
-    colours = mode_colours(a.modes)
-    if a.track is None or not len(a.track):
-        ax.text(0.5, 0.5, "no position in this log", ha="center", va="center",
-                transform=ax.transAxes, fontsize=12)
-        ax.set_axis_off()
-    else:
-        x0, y0, x1, y1 = _bounds(a)
-        for poly, name in zip(a.obstacles, a.obstacle_names, strict=True):
-            ax.fill(*poly.exterior.xy, color="#c8a165", alpha=0.8, ec="#6b4f2a", lw=0.8)
-            c = poly.representative_point()
-            ax.annotate(name, (c.x, c.y), fontsize=7, ha="center", color="#3b2a10")
-        labels = mode_at(a.modes, a.track.t_s)
-        labels[labels == ""] = NO_MODE
-        seen: set[str] = set()
-        for s, e, label in _runs(labels):
-            seg = a.xy_m[max(s - 1, 0) : e + 1]
-            ax.plot(seg[:, 0], seg[:, 1], color=colours[label], lw=1.6,
-                    label=label if label not in seen else None)
-            seen.add(label)
-        ax.plot(*a.xy_m[0], "ko", ms=5, label="start")
-        ax.plot(*a.xy_m[-1], "ks", ms=5, label="end")
-        far = 0
-        for contact, cxy, doc in a.contacts:
-            ax.plot(cxy[:, 0], cxy[:, 1], "--", lw=0.9, color="#555555")
-            ax.plot(*cxy[-1], ">", ms=4, color="#555555")
-            cpa = doc.get("cpa")
-            if cpa and cpa["distance_m"] > CONTACT_VIEW_M:
-                far += 1
-            elif cpa and a.frame is not None:
-                own = a.frame.to_local(cpa["own"]["lat_deg"], cpa["own"]["lon_deg"])
-                oth = a.frame.to_local(cpa["contact"]["lat_deg"], cpa["contact"]["lon_deg"])
-                ax.plot([own[0], oth[0]], [own[1], oth[1]], ":", color="#d62728", lw=0.9)
-                name = contact.name or str(contact.mmsi)
-                ax.annotate(f"{name}\nCPA {cpa['distance_m']:.0f} m", oth, fontsize=6,
-                            color="#555555")
-        if far:
-            ax.text(0.01, 0.01, f"{far} AIS contact(s) with CPA over {CONTACT_VIEW_M:.0f} m "
-                    "not framed", transform=ax.transAxes, fontsize=7, color="#555555")
-        ax.set_xlim(x0, x1)
-        ax.set_ylim(y0, y1)
-        ax.set_aspect("equal")
-        ax.set_xlabel("east (m)")
-        ax.set_ylabel("north (m)")
-        ax.grid(alpha=0.3)
-        ax.legend(**LEGEND_BESIDE)
-    ax.set_title(title, fontsize=10)
-    return fig
+# --- heading and speed ---------------------------------------------------------------------
+@dataclass
+class SeriesPlan:
+    """The time series figure, in seconds from the start of the log."""
+
+    title: str
+    t0_s: float
+    xlim: tuple[float, float]
+    heading: tuple[np.ndarray, np.ndarray] | None
+    heading_source: str
+    ground: tuple[np.ndarray, np.ndarray] | None
+    forward: tuple[np.ndarray, np.ndarray] | None
+    heading_holds: list[tuple[float, float, float]]
+    heading_ylim: tuple[float, float]
+    """(0, 360), or (-180, 180) for a log that mostly points about north (fewer wraps)."""
+    speed_holds: list[tuple[float, float, float]]
+    speed_ylim: tuple[float, float]
+    modes: list[tuple[float, float, str]]
+    armed: list[tuple[float, float]]
+    gaps: list[tuple[float, float]]
+    reboots: list[float]
+    timeouts: list[float]
+    colours: dict[str, str]
+    notes: dict[str, str] = field(default_factory=dict)
+    """A panel ("heading", "speed") without data, and what it says instead."""
 
 
-def _mode_bands(ax: Axes, modes: Sequence[Span], colours: dict[str, str]) -> None:
-    for s in modes:
-        ax.axvspan(s.start_t_s, max(s.end_t_s, s.start_t_s), color=colours[s.label], alpha=0.12,
-                   lw=0)
+def clock_title(a: Analysis, what: str) -> str:
+    log = a.summary["log"]
+    start = log.get("wall_start_utc")
+    when = f", from {start[:19].replace('T', ' ')} UTC" if start else ""
+    rate = log.get("vehicle_per_wall")
+    fast = f" (vehicle clock x{rate:.3g})" if rate and abs(rate - 1.0) > 0.1 else ""
+    return f"{log.get('file') or 'log'}: {what}{when}{fast}"
 
 
-def circular_mean_deg(deg: np.ndarray) -> float:
-    """The mean direction of compass angles (0 for none)."""
-    if deg.size == 0:
+def _origin(a: Analysis) -> float:
+    starts = [s.start_t_s for s in a.modes[:1]]
+    log_start = a.summary["log"].get("start_t_s")
+    if log_start is not None:
+        starts.append(float(log_start))
+    if a.track is not None and len(a.track):
+        starts.append(float(a.track.t_s[0]))
+    return min(starts) if starts else 0.0
+
+
+def _end(a: Analysis, t0: float) -> float:
+    ends = [s.end_t_s for s in a.modes[-1:]]
+    log_end = a.summary["log"].get("end_t_s")
+    if log_end is not None:
+        ends.append(float(log_end))
+    end = max(ends) if ends else t0 + 1.0
+    return max(end - t0, 1.0)
+
+
+def heading_floor(deg: np.ndarray) -> float:
+    """0 (an axis 0..360) or -180 (-180..180, north in the middle), whichever has the line
+    cross its edge less often: a boat pointing about north would otherwise jump between the
+    bottom and the top of a 0..360 axis."""
+    if deg.size < 2:
         return 0.0
-    r = np.radians(deg)
-    return float(np.degrees(math.atan2(float(np.sin(r).mean()), float(np.cos(r).mean()))))
+    wraps_0 = int(np.sum(np.abs(np.diff(deg)) > 180.0))
+    signed = np.where(deg >= 180.0, deg - 360.0, deg)
+    wraps_180 = int(np.sum(np.abs(np.diff(signed)) > 180.0))
+    return -180.0 if wraps_180 < wraps_0 else 0.0
 
 
-def around(deg: np.ndarray, centre_deg: float) -> np.ndarray:
-    """Compass angles as values within 180 deg of the centre (the axis runs centre +- 180)."""
-    return centre_deg + np.mod(np.asarray(deg, dtype=float) - centre_deg + 180.0, 360.0) - 180.0
-
-
-def _wrapped_line(t: np.ndarray, deg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Break the line where the heading wraps round the axis, instead of drawing across."""
-    if t.size < 2:
-        return t, deg
-    cut = np.flatnonzero(np.abs(np.diff(deg)) > 180.0) + 1
-    return np.insert(t, cut, np.nan), np.insert(deg, cut, np.nan)
-
-
-def _holds(ax: Axes, holds: Sequence[Hold], centre_deg: float | None, label: str) -> None:
-    first = True
-    for h in holds:
-        v = h.value
-        if centre_deg is not None:
-            v = float(around(enu_rad_to_compass_deg(np.array([h.value])), centre_deg)[0])
-        ax.plot([h.start_t_s, h.end_t_s], [v, v], color="#ff7f0e", lw=2.0,
-                label=label if first else None)
-        first = False
-
-
-def _heading_axis(ax: Axes, centre_deg: float) -> None:
-    """centre +- 180 deg, ticks on the compass points, labelled as compass headings."""
-    lo = centre_deg - 180.0
-    ax.set_ylim(lo, lo + 360.0)
-    ticks = np.arange(math.ceil(lo / 90.0) * 90.0, lo + 360.0 + 1e-9, 90.0)
-    ax.set_yticks(ticks)
-    ax.set_yticklabels([f"{t % 360.0:.0f}" for t in ticks])
-    ax.set_ylabel("heading (deg, compass)")
-
-
-def timeseries_figure(a: Analysis, title: str) -> Figure:
-    """Heading and speed against vehicle time, commanded over achieved, on mode bands.
-
-    The heading axis is centred on the mean heading, so a run about north (or any heading)
-    stays in one piece instead of jumping between 0 and 360.
-    """
-    fig = Figure(figsize=(10.5, 6))
-    ax_h, ax_v = fig.subplots(2, 1, sharex=True)
-    fig.subplots_adjust(left=0.07, right=0.8, bottom=0.09, top=0.94, hspace=0.08)
+def timeseries_plan(a: Analysis, title: str | None = None) -> SeriesPlan:
+    """What the heading and speed figure shows (series broken at gaps, reboots and wraps)."""
+    t0 = _origin(a)
     colours = mode_colours(a.modes)
-    for ax in (ax_h, ax_v):
-        _mode_bands(ax, a.modes, colours)
-        for item in a.summary["guided_timeouts"]:
-            ax.axvline(item["t_s"], color="#d62728", ls="--", lw=0.8)
-        ax.grid(alpha=0.3)
-    deg = np.zeros(0)
+    reboots = [t - t0 for t in a.reboot_t_s]
+    series_gaps: list[tuple[float, float]] = []
+    heading = None
+    notes: dict[str, str] = {}
+    lo_deg = 0.0
+    held = enu_rad_to_compass_deg(np.array([h.value for h in a.heading_holds]))
     if a.heading is not None and a.heading.t_s.size:
         deg = enu_rad_to_compass_deg(a.heading.heading_enu_rad)
-    held = enu_rad_to_compass_deg(np.array([h.value for h in a.heading_holds]))
-    centre = circular_mean_deg(np.concatenate((deg, held)))
-    if deg.size and a.heading is not None:
-        t, d = _wrapped_line(a.heading.t_s, around(deg, centre))
-        ax_h.plot(t, d, color="#1f3a5f", lw=0.9, label=f"achieved ({a.heading.source})")
-    _holds(ax_h, a.heading_holds, centre, "commanded")
-    _heading_axis(ax_h, centre)
-    if a.track is not None and len(a.track):
-        ax_v.plot(a.track.t_s, a.track.speed_mps, color="#9aa5b1", lw=0.8, label="ground speed")
-        ax_v.plot(a.track.t_s, a.forward_speed_mps, color="#1f3a5f", lw=0.9,
-                  label="achieved (along heading)")
-    _holds(ax_v, a.speed_holds, None, "commanded")
-    ax_v.set_ylabel("speed (m/s)")
-    ax_v.set_xlabel("vehicle time (s)")
-    handles = [Patch(color=colours[m], alpha=0.3, label=m) for m in colours if m != NO_MODE
-               and any(s.label == m for s in a.modes)]
-    line_handles, _ = ax_h.get_legend_handles_labels()
-    if line_handles or handles:
-        ax_h.legend(handles=line_handles + handles, **LEGEND_BESIDE)
-    if a.summary["guided_timeouts"]:
-        ax_v.plot([], [], color="#d62728", ls="--", lw=0.8, label="guided timeout")
-    if ax_v.get_legend_handles_labels()[0]:
-        ax_v.legend(**LEGEND_BESIDE)
-    ax_h.set_title(title, fontsize=10)
+        lo_deg = heading_floor(np.concatenate((deg, held)))
+        deg = np.where(deg >= lo_deg + 360.0, deg - 360.0, np.where(deg < lo_deg, deg + 360.0,
+                                                                   deg))
+        heading = broken(a.heading.t_s - t0, deg, reboots, wrap=180.0)
+        series_gaps += gaps(a.heading.t_s - t0)
+    else:
+        notes["heading"] = "no heading in this log (no ATTITUDE or GLOBAL_POSITION_INT hdg)"
+    ground = forward = None
+    speeds: list[np.ndarray] = []
+    if a.track is not None and len(a.track) and np.isfinite(a.track.speed_mps).any():
+        t = a.track.t_s - t0
+        ground = broken(t, a.track.speed_mps, reboots)
+        forward = broken(t, a.forward_speed_mps, reboots)
+        speeds += [a.track.speed_mps, a.forward_speed_mps]
+        series_gaps += gaps(t)
+    else:
+        notes["speed"] = "no speed in this log (no position with a fix)"
+    s_holds = [(h.start_t_s - t0, h.end_t_s - t0, h.value) for h in a.speed_holds]
+    speeds.append(np.array([h[2] for h in s_holds]))
+    allv = np.concatenate(speeds)
+    allv = allv[np.isfinite(allv)]
+    lo = min(0.0, float(allv.min())) if allv.size else 0.0
+    hi = float(allv.max()) if allv.size else MIN_SPEED_SPAN_MPS
+    hi = max(hi, lo + MIN_SPEED_SPAN_MPS)
+    pad = 0.05 * (hi - lo)
+    return SeriesPlan(
+        title=title or clock_title(a, "heading and speed"),
+        t0_s=t0,
+        xlim=(0.0, _end(a, t0)),
+        heading=heading,
+        heading_source=a.heading.source if a.heading is not None else "",
+        ground=ground,
+        forward=forward,
+        heading_holds=[(h.start_t_s - t0, h.end_t_s - t0,
+                        float(v - 360.0 if v >= lo_deg + 360.0 else v))
+                       for h, v in zip(a.heading_holds, held.tolist(), strict=True)],
+        heading_ylim=(lo_deg, lo_deg + 360.0),
+        speed_holds=s_holds,
+        speed_ylim=(lo - pad if lo < 0 else lo, hi + pad),
+        modes=[(s.start_t_s - t0, s.end_t_s - t0, s.label) for s in a.modes
+               if s.end_t_s > s.start_t_s],
+        armed=[(s.start_t_s - t0, s.end_t_s - t0) for s in _armed(a)],
+        gaps=_merge(series_gaps + _link_gaps(a, t0)),
+        reboots=reboots,
+        timeouts=[item["t_s"] - t0 for item in a.summary["guided_timeouts"]],
+        colours=colours,
+        notes=notes,
+    )
+
+
+def _armed(a: Analysis) -> list[Span]:
+    return [Span("armed", d["start_t_s"], d["end_t_s"])
+            for d in a.summary["armed"]["intervals"] if d["end_t_s"] > d["start_t_s"]]
+
+
+def _link_gaps(a: Analysis, t0: float) -> list[tuple[float, float]]:
+    out = []
+    for g in a.summary["link"]["gaps"]:
+        if g["where"] == "between" and g["vehicle_s"]:
+            out.append((g["start_t_s"] - t0, g["start_t_s"] - t0 + g["vehicle_s"]))
+    return out
+
+
+def _merge(spans: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    out: list[tuple[float, float]] = []
+    for lo, hi in sorted(spans):
+        if out and lo <= out[-1][1]:
+            out[-1] = (out[-1][0], max(out[-1][1], hi))
+        else:
+            out.append((lo, hi))
+    return out
+
+
+def _holds_line(holds: Sequence[tuple[float, float, float]]) -> tuple[np.ndarray, np.ndarray]:
+    xs: list[float] = []
+    ys: list[float] = []
+    for a, b, v in holds:
+        xs += [a, b, math.nan]
+        ys += [v, v, math.nan]
+    return np.array(xs), np.array(ys)
+
+
+def decimate(t: np.ndarray, y: np.ndarray, xlim: tuple[float, float], columns: int
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """At most four points (first, lowest, highest, last) per pixel column of each unbroken
+    piece: the drawn line looks the same, NaN breaks stay where they were, and drawing a
+    day-long log costs what a short one does."""
+    if t.size <= 4 * columns or not xlim[1] > xlim[0]:
+        return t, y
+    ok = np.isfinite(t) & np.isfinite(y)
+    piece = np.cumsum(~ok)[ok]
+    tf, yf = t[ok], y[ok]
+    col = np.clip(((tf - xlim[0]) / (xlim[1] - xlim[0]) * columns).astype(np.int64), 0,
+                  columns)
+    key = piece * (columns + 1) + col
+    if tf.size < 2 or np.any(np.diff(key) < 0):
+        return t, y  # not in time order: drawn as it is
+    starts = np.r_[0, np.flatnonzero(np.diff(key)) + 1]
+    ends = np.r_[starts[1:], tf.size] - 1
+    mid = 0.5 * (tf[starts] + tf[ends])
+    tt = np.column_stack((tf[starts], mid, mid, tf[ends]))
+    yy = np.column_stack((yf[starts], np.minimum.reduceat(yf, starts),
+                          np.maximum.reduceat(yf, starts), yf[ends]))
+    new_piece = np.r_[False, piece[starts][1:] != piece[starts][:-1]]
+    tt, yy = tt.ravel(), yy.ravel()
+    at = np.flatnonzero(new_piece) * 4
+    return np.insert(tt, at, np.nan), np.insert(yy, at, np.nan)
+
+
+def legend_handles(entries: Sequence[LegendEntry]) -> list[Any]:
+    """Matplotlib legend handles for the entries (only what is drawn is listed)."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    out: list[Any] = []
+    for e in entries:
+        if e.kind == "patch":
+            out.append(Patch(facecolor=e.colour, alpha=e.alpha, label=e.label))
+        elif e.kind in ("line", "dash", "thick"):
+            out.append(Line2D([], [], color=e.colour, label=e.label,
+                              lw=2.4 if e.kind == "thick" else 1.2,
+                              ls="--" if e.kind == "dash" else "-"))
+        else:
+            ring = e.kind == "O"
+            out.append(Line2D([], [], ls="none", marker="o" if ring else e.kind,
+                              markersize=10 if ring else 7, label=e.label,
+                              markerfacecolor="none" if ring else e.colour,
+                              markeredgecolor=e.colour if ring else "#000000",
+                              markeredgewidth=2.0 if ring else 0.6))
+    return out
+
+
+def _background(ax: Any, p: SeriesPlan) -> None:
+    for lo, hi, label in p.modes:
+        ax.axvspan(lo, hi, color=p.colours[label], alpha=0.13, lw=0)
+    for lo, hi in p.gaps:
+        ax.axvspan(lo, hi, color=GAP_COLOUR, alpha=0.35, lw=0)
+    for lo, hi in p.armed:
+        ax.axvspan(lo, hi, *ARMED_SHARE, color=ARMED_COLOUR, alpha=0.55, lw=0)
+    for x in p.timeouts:
+        ax.axvline(x, color=TIMEOUT, lw=1.0, ls="--")
+    for x in p.reboots:
+        ax.axvline(x, color="#000000", lw=1.4, ls="--")
+
+
+SERIES_SIZE_PX = (1050, 620)
+SERIES_COLUMNS = 770
+"""Pixel columns of the time axis: what a drawn series is decimated to."""
+
+
+def draw_timeseries(p: SeriesPlan) -> Any:
+    """The heading and speed figure (a matplotlib Figure, no pyplot) of a plan."""
+    from matplotlib.figure import Figure
+
+    w, h = SERIES_SIZE_PX
+    fig = Figure(figsize=(w / 100, h / 100), dpi=100)
+    ax_h = fig.add_axes((74 / w, 1 - 300 / h, 756 / w, 266 / h))
+    ax_v = fig.add_axes((74 / w, 1 - 572 / h, 756 / w, 254 / h), sharex=ax_h)
+    ax_h.set_xlim(*p.xlim)
+    ax_h.set_ylim(*p.heading_ylim)
+    ax_v.set_ylim(*p.speed_ylim)
+    ht = np.arange(p.heading_ylim[0], p.heading_ylim[1] + 1.0, 45.0)
+    ax_h.set_yticks(ht, [COMPASS.get(int(v), f"{v % 360:.0f}") for v in ht])
+    ax_h.tick_params(labelbottom=False)
+    for ax in (ax_h, ax_v):
+        ax.grid(True, color="#dddddd", lw=0.6)
+        ax.set_axisbelow(True)
+        ax.tick_params(labelsize=8)
+        _background(ax, p)
+    if p.heading is not None:
+        ax_h.plot(*decimate(*p.heading, p.xlim, SERIES_COLUMNS), color=ACHIEVED, lw=1.0,
+                  label="achieved")
+    if p.heading_holds:
+        ax_h.plot(*_holds_line(p.heading_holds), color=COMMANDED, lw=2.2)
+    if p.ground is not None and p.forward is not None:
+        ax_v.plot(*decimate(*p.ground, p.xlim, SERIES_COLUMNS), color="#9aa5b1", lw=1.0,
+                  label="ground speed")
+        ax_v.plot(*decimate(*p.forward, p.xlim, SERIES_COLUMNS), color=ACHIEVED, lw=1.0,
+                  label="achieved")
+    if p.speed_holds:
+        ax_v.plot(*_holds_line(p.speed_holds), color=COMMANDED, lw=2.2)
+    for key, ax in (("heading", ax_h), ("speed", ax_v)):
+        if key in p.notes:
+            ax.text(0.5, 0.5, p.notes[key], transform=ax.transAxes, ha="center", va="center",
+                    fontsize=10, color="#555555")
+    ax_h.set_ylabel("heading (deg, compass)", fontsize=9)
+    ax_v.set_ylabel("speed (m/s)", fontsize=9)
+    ax_v.set_xlabel("time since the start of the log (s, vehicle clock)", fontsize=8)
+    fig.text(74 / w, 1 - 10 / h, p.title, fontsize=9, fontweight="bold", va="top")
+    kw = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "fontsize": 7.5,
+          "frameon": False, "borderaxespad": 0.0}
+    ax_h.legend(handles=legend_handles(heading_legend(p)), **kw)
+    ax_v.legend(handles=legend_handles(speed_legend(p)), **kw)
     return fig
+
+
+def heading_legend(p: SeriesPlan) -> list[LegendEntry]:
+    entries = []
+    if p.heading is not None:
+        entries.append(LegendEntry(f"achieved ({p.heading_source})", ACHIEVED))
+    if p.heading_holds:
+        entries.append(LegendEntry("commanded", COMMANDED, "thick"))
+    return entries + _band_entries(p)
+
+
+def speed_legend(p: SeriesPlan) -> list[LegendEntry]:
+    entries = []
+    if p.ground is not None:
+        entries += [LegendEntry("ground speed", "#9aa5b1"),
+                    LegendEntry("achieved (along heading)", ACHIEVED)]
+    if p.speed_holds:
+        entries.append(LegendEntry("commanded", COMMANDED, "thick"))
+    if p.timeouts:
+        entries.append(LegendEntry("guided timeout", TIMEOUT, "dash"))
+    if p.reboots:
+        entries.append(LegendEntry("reboot", "#000000", "dash"))
+    return entries
+
+
+def _band_entries(p: SeriesPlan) -> list[LegendEntry]:
+    seen: list[str] = []
+    for _lo, _hi, label in p.modes:
+        if label not in seen:
+            seen.append(label)
+    out = [LegendEntry(m, p.colours[m], "patch", 0.3) for m in seen]
+    if p.armed:
+        out.append(LegendEntry("armed (strip)", ARMED_COLOUR, "patch", 0.55))
+    if p.gaps:
+        out.append(LegendEntry("no data / link gap", GAP_COLOUR, "patch", 0.35))
+    return out
+
+
+PNG_OPTIONS = {"compress_level": 1}
+"""zlib level 1: several times quicker than the default 6; flat-coloured figures pack well."""
+
+
+def save_png(fig: Any, path: str | Path) -> None:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig).print_png(str(path), pil_kwargs=PNG_OPTIONS)
+
+
+def plot_timeseries(a: Analysis, title: str | None, path: str | Path) -> None:
+    """Write the heading and speed figure as a PNG."""
+    save_png(draw_timeseries(timeseries_plan(a, title)), path)
+
