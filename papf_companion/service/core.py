@@ -44,6 +44,7 @@ from papf_companion.mavlink import events as ev
 from papf_companion.mavlink import messages as mm
 from papf_companion.mavlink.mission import MissionDownload
 from papf_companion.mavlink.vehicle import VehicleLink
+from papf_companion.operator import intent as said
 from papf_companion.planning.moving import MovingParams
 from papf_companion.service.config import ServiceConfig, chart_obstacles
 from papf_companion.service.cycle import (
@@ -55,6 +56,7 @@ from papf_companion.service.cycle import (
 )
 from papf_companion.service.goal_setup import GoalSetup
 from papf_companion.service.keepup import KeepUp
+from papf_companion.service.operator_view import OperatorView
 from papf_companion.service.sensing import Sensing
 from papf_companion.service.status import ServiceStatus
 from papf_companion.service.telemetry import TelemetryRequests
@@ -120,6 +122,9 @@ class GuidanceCore:
             self.out, self.status, at_last_goal_hold=g.at_last_goal == "hold",
             estimate_every_s=cfg.logs.estimate_every_s, hold_confirm_s=self.hold_confirm_s(),
             on_finished=self._finished)
+        self.view = OperatorView(self.out, self.status)
+        """STATUSTEXT / NAMED_VALUE_FLOAT for the ground station (service.operator_view)."""
+        self.cycler.view = self.view
         self.transport_open = False
         """Set by the shell: whether a transport carries what we send."""
         self.cycle_due = False
@@ -219,11 +224,12 @@ class GuidanceCore:
         st.engaged = False
         self.release_at_s = now_s + EXIT_LINGER_S
         self.out.log(now_s, "stopping", reason=reason)
-        if (self.cfg.guidance.on_exit == "hold" and was_guiding and self.transport_open
-                and self.link.connected and not st.finished):
+        hold = (self.cfg.guidance.on_exit == "hold" and was_guiding and self.transport_open
+                and self.link.connected and not st.finished)
+        if hold:
             self.cycler.request_hold(now_s, "service stopping")
-            return True
-        return False
+        self.view.event(said.Stopping(reason), now_s)
+        return hold
 
     def may_leave(self, now_s: float) -> bool:
         """Stopping: whether the service may go. In lockstep not before the release time
@@ -347,6 +353,9 @@ class GuidanceCore:
             log(now, "mode", old=event.old, new=event.new,
                 by="operator" if operator else (
                     "vehicle" if event.old in (None, BOOTING) else "service"))
+            if operator and (self.status.engaged or self.cycler.has_steered) \
+                    and not self.shadow:
+                self.view.event(said.Yielded(event.new, "operator"), now)
             if operator:
                 self.safety.reset_latch()
                 self.steering.reset_reference()

@@ -15,18 +15,21 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from papf_companion.estimation.ownship import OwnShipEstimate
 from papf_companion.guidance.arming import ArmingWatch
 from papf_companion.guidance.commanding import Commander
-from papf_companion.guidance.engagement import GUIDED, HOLD, EngagementPolicy
+from papf_companion.guidance.engagement import GUIDED, HOLD, Engagement, EngagementPolicy
 from papf_companion.guidance.goals import GoalKeeper
 from papf_companion.guidance.outputs import Intent, Outbox
 from papf_companion.guidance.safety import SafetyLayer
 from papf_companion.guidance.steering import Steering
 from papf_companion.mavlink.vehicle import VehicleLink
+from papf_companion.operator import intent as said
 from papf_companion.planning import Status
 from papf_companion.service.keepup import Behind, KeepUp
+from papf_companion.service.operator_view import OperatorView
 from papf_companion.service.records import plan_record
 from papf_companion.service.sensing import Sensing
 from papf_companion.service.status import ServiceStatus
@@ -99,6 +102,10 @@ class GuidanceCycle:
         ask for only then)."""
         self._behind_count = 0
         self._last_estimate_log_s = -math.inf
+        self.view: OperatorView | None = None
+        """Where state changes become STATUSTEXT / NAMED_VALUE_FLOAT (set by the core)."""
+        self._planned: Any = None
+        self._encounters: Any = ()
 
     def rebase(self, step_s: float) -> None:
         self._last_estimate_log_s += step_s
@@ -116,17 +123,23 @@ class GuidanceCycle:
         if est is not None:
             st.x_m, st.y_m, st.speed_mps = est.x_m, est.y_m, est.speed_mps
         sent_before = p.keepup.targets_sent
+        self._planned, self._encounters = None, ()
         try:
             self._decide_and_steer(t, est, position_lag_s)
         finally:
             if p.keepup.targets_sent == sent_before:
                 p.keepup.steering_stopped()
-            # Logging waits until the target has gone: it is not on the latency path.
-            self.out.flush_deferred()
-            self._log_estimate(now, est)
             if st.engaged != was_engaged:
                 self.intent(now, "engaged" if st.engaged else "disengaged",
                             "guiding" if st.engaged else "not guiding")
+                if st.engaged:
+                    self.tell(said.Engaged(st.goal_index + 1, st.goals_total,
+                                           "SHADOW" if p.commander.shadow else GUIDED), now)
+            if self.view is not None:
+                self.view.cycle(now, self._planned, self._encounters)
+            # Logging waits until the target has gone: it is not on the latency path.
+            self.out.flush_deferred()
+            self._log_estimate(now, est)
             self.out.cycled = True
 
     def _input_cause(self, t: VehicleTime, est: OwnShipEstimate | None) -> str:
@@ -160,6 +173,11 @@ class GuidanceCycle:
         decision = p.engagement.decide(st.mode, st.armed, now, ready,
                                        failsafe=bool(p.safety.cause),
                                        vehicle_ready=vehicle_ready)
+        if p.commander.shadow:
+            # Shadow: plan in whatever mode a person or the autopilot drives in (nothing
+            # is sent; Commander drops it), never ask for a mode or arm.
+            decision = Engagement(st.mode is not None and st.armed is not None,
+                                  reason="shadow")
         if p.commander.target is not None:
             if decision.request_mode:
                 p.engagement.note_request(decision.request_mode, now)
@@ -190,6 +208,7 @@ class GuidanceCycle:
         st.contacts = len(contacts)
         step = p.steering.step(est, goal, contacts)
         out = step.output
+        self._planned, self._encounters = out, step.encounters
         self.out.defer(now, "plan", **plan_record(out, est.x_m, est.y_m, step.encounters))
         st.planner_status = out.status.value
         if out.status is Status.REACHED:
@@ -226,6 +245,8 @@ class GuidanceCycle:
             self.intent(now, "finished", f"all {st.goals_reached} goals reached")
             if self.at_last_goal_hold:
                 self.request_hold(now, "last goal reached")
+        self.tell(said.GoalReached(idx + 1, len(queue.goals)), now)
+        if nxt is None:
             self.on_finished(now)
 
     def safety(self, now: float, cause: str, in_guided: bool) -> None:
@@ -246,6 +267,10 @@ class GuidanceCycle:
             self.intent(now, "failsafe_clear", "failsafe cleared")
         if verdict.request_hold:
             self.request_hold(now, verdict.cause)
+        if verdict.started:
+            self.tell(said.FailsafeEnter(verdict.cause), now)
+        if verdict.cleared:
+            self.tell(said.FailsafeClear(), now)
 
     def request_hold(self, now: float, why: str) -> None:
         p = self.p
@@ -260,12 +285,18 @@ class GuidanceCycle:
         """Operator intent: the one place state changes become words for a person."""
         self.out.intent(Intent(now, kind, text, severity, value))
 
+    def tell(self, event: said.IntentEvent, now: float) -> None:
+        """A typed state change for the ground station (STATUSTEXT, rate-limited)."""
+        if self.view is not None:
+            self.view.event(event, now)
+
     def _behind(self, behind: Behind | None, now: float) -> None:
         """Log a keep-up figure past its limit (the first ones, then every 100th)."""
         if behind is None:
             return
         self._behind_count += 1
         n = self._behind_count
+        self.tell(said.Behind(f"{behind.what.replace('_', ' ')} over {behind.limit_s:g} s"), now)
         if n <= BEHIND_EVENTS_LOGGED or n % 100 == 0:
             self.out.defer(now, "behind", what=behind.what, value_s=round(behind.value_s, 3),
                            limit_s=behind.limit_s, count=n)
