@@ -78,7 +78,8 @@ class ShadowComparison:
     plans: int = 0
     sent: dict[str, dict[str, int]] = field(default_factory=dict)
     """Per source "sysid:compid" other than the autopilot: guided targets and commands
-    (COMMAND_LONG/INT, SET_MODE) in the tlog. A shadow run's companion has none."""
+    (COMMAND_LONG/INT but telemetry requests, SET_MODE) in the tlog. A shadow run's companion
+    has none."""
 
     def summary(self) -> dict[str, Any]:
         heading = [abs(s.heading_diff_deg) for s in self.samples]
@@ -123,6 +124,10 @@ def enu_to_compass_deg(heading_enu_deg: float) -> float:
 TARGETS = frozenset({"SET_ATTITUDE_TARGET", "SET_POSITION_TARGET_LOCAL_NED",
                      "SET_POSITION_TARGET_GLOBAL_INT"})
 COMMANDS = frozenset({"COMMAND_LONG", "COMMAND_INT", "SET_MODE"})
+TELEMETRY_REQUESTS = frozenset({511, 512, 519, 520})
+"""SET_MESSAGE_INTERVAL, REQUEST_MESSAGE, REQUEST_PROTOCOL_VERSION, REQUEST_AUTOPILOT_
+CAPABILITIES: a shadow run asks for its telemetry like any ground station; these move
+nothing, so they are not counted as commands."""
 
 
 def read_tlog(path: str | Path) -> tuple[list[BoatSample], dict[str, dict[str, int]]]:
@@ -141,6 +146,8 @@ def read_tlog(path: str | Path) -> tuple[list[BoatSample], dict[str, dict[str, i
         while (m := log.recv_match(type=wanted)) is not None:
             kind = m.get_type()
             if kind != "GLOBAL_POSITION_INT":
+                if kind.startswith("COMMAND_") and m.command in TELEMETRY_REQUESTS:
+                    continue
                 if m.get_srcComponent() != 1:
                     counts = sent.setdefault(f"{m.get_srcSystem()}:{m.get_srcComponent()}",
                                              {"targets": 0, "commands": 0})

@@ -43,7 +43,11 @@ class CompanionService:
     """The whole service; `run(stop)` drives it until `stop` is set (or the goals are done).
 
     `core` is the GuidanceCore; `on_intent` (optional) receives the core's operator intent.
+    `shadow` (or `guidance.mode: shadow`): plan, log and tell, never command the vehicle.
     """
+
+    SUPPORTS_SHADOW = True
+    """Shadow mode is honoured (guidance.commanding.Commander sends nothing that moves)."""
 
     def __init__(self, cfg: ServiceConfig, *, log_dir: Path | None = None,
                  progress: Callable[[ServiceStatus], None] | None = None,
@@ -72,6 +76,7 @@ class CompanionService:
         self._batching = False
         self._connect_errors = 0
         self._cpu_start_s = time.process_time()
+        shadow = shadow or cfg.guidance.mode == "shadow"
         self.core = GuidanceCore(cfg, exit_when_done=exit_when_done, shadow=shadow,
                                  cpu_time=time.process_time)
         self._apply(self.core.out.take())

@@ -94,7 +94,8 @@ def run_command(args: argparse.Namespace) -> int:
                                                                     mode="shadow"))
     progress = None if args.quiet else _progress_printer()
     service = CompanionService(cfg, log_dir=args.log_dir, progress=progress,
-                               exit_when_done=args.exit_when_done)
+                               exit_when_done=args.exit_when_done,
+                               shadow=cfg.guidance.mode == "shadow")
     print(f"papf-companion: connecting to {cfg.connection.url}", file=sys.stderr, flush=True)
     return asyncio.run(_run(service, args.exit_when_done, progress))
 

@@ -164,6 +164,7 @@ class GuidanceCore:
                      origin=({"lat_deg": c.origin[0], "lon_deg": c.origin[1]}
                              if c.origin else None),
                      engagement=c.guidance.engagement, command=c.guidance.command,
+                     shadow=self.shadow,
                      rate_hz=c.guidance.rate_hz, time_scale=c.clock.time_scale)
         self.setup.log_chart(now_s)
         return self.out.take()

@@ -174,10 +174,9 @@ class GuidanceCycle:
                                        failsafe=bool(p.safety.cause),
                                        vehicle_ready=vehicle_ready)
         if p.commander.shadow:
-            # Shadow: plan in whatever mode a person or the autopilot drives in (nothing
-            # is sent; Commander drops it), never ask for a mode or arm.
-            decision = Engagement(st.mode is not None and st.armed is not None,
-                                  reason="shadow")
+            # Shadow: plan while armed, in whatever mode a person or the autopilot drives
+            # (nothing is sent: Commander drops it), never ask for a mode or arm.
+            decision = Engagement(st.mode is not None and bool(st.armed), reason="shadow")
         if p.commander.target is not None:
             if decision.request_mode:
                 p.engagement.note_request(decision.request_mode, now)

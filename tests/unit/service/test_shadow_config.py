@@ -7,7 +7,6 @@ from types import SimpleNamespace
 
 import pytest
 
-from papf_companion.cli import main
 from papf_companion.config.errors import ConfigError
 from papf_companion.service.command import shadow_problem
 from papf_companion.service.config import load_service_config
@@ -66,13 +65,18 @@ def test_shadow_starts_only_on_a_service_that_honours_it() -> None:
     assert "--shadow" in problem and "guidance.engagement: wait" in problem
 
 
-def test_run_shadow_exits_2_with_one_line_until_the_service_honours_it(tmp_path: Path,
-                                                                       capsys) -> None:
+def test_the_service_honours_shadow_mode_from_the_config() -> None:
+    """The whole voyage is tests/sitl/test_loop_shadow.py; here, the wiring."""
     from papf_companion.service.app import CompanionService
 
-    path = write(tmp_path, "")
-    rc = main(["run", "--config", str(path), "--shadow", "--quiet"])
-    err = capsys.readouterr().err.strip().splitlines()
-    if getattr(CompanionService, "SUPPORTS_SHADOW", False):
-        pytest.fail("the service honours shadow mode now: replace this test by a shadow voyage")
-    assert rc == 2 and len(err) == 1 and "would steer" in err[0]
+    assert CompanionService.SUPPORTS_SHADOW is True
+    assert shadow_problem(cfg_of("shadow"), True, CompanionService) is None
+
+
+def test_guidance_mode_shadow_reaches_the_commander(tmp_path: Path) -> None:
+    from papf_companion.service.app import CompanionService
+
+    cfg = load_service_config(write(tmp_path, "guidance: {mode: shadow}\n"))
+    assert CompanionService(cfg).core.shadow is True
+    steer = load_service_config(write(tmp_path, ""))
+    assert CompanionService(steer).core.shadow is False
