@@ -45,6 +45,7 @@ from papf_companion.mavlink import messages as mm
 from papf_companion.mavlink.mission import MissionDownload
 from papf_companion.mavlink.vehicle import VehicleLink
 from papf_companion.operator import intent as said
+from papf_companion.operator.mission_watch import MissionWatch
 from papf_companion.planning.moving import MovingParams
 from papf_companion.service.config import ServiceConfig, chart_obstacles
 from papf_companion.service.cycle import (
@@ -105,7 +106,8 @@ class GuidanceCore:
         self.period_s = 1.0 / g.rate_hz
         self.params = VehicleParams(self.link, self.out, self.period_s)
         self.telemetry = TelemetryRequests(self.link, cfg.telemetry, self.out,
-                                           readiness=g.engagement == "takeover")
+                                           readiness=g.engagement == "takeover",
+                                           mission=cfg.goals.source == "mission")
         self.sensing = Sensing(cfg.filter, cfg.contact_tracking, self.out)
         self.moving_params = MovingParams(**cfg.contacts)
         static = chart_obstacles(cfg)
@@ -125,6 +127,11 @@ class GuidanceCore:
         self.view = OperatorView(self.out, self.status)
         """STATUSTEXT / NAMED_VALUE_FLOAT for the ground station (service.operator_view)."""
         self.cycler.view = self.view
+        self.mission_watch = MissionWatch()
+        """Notices a mission edited in the ground station (operator.mission_watch)."""
+        self._mission_recheck = False
+        self._mission_announced = False
+        self.setup.on_downloaded = self._mission_downloaded
         self.transport_open = False
         """Set by the shell: whether a transport carries what we send."""
         self.cycle_due = False
@@ -316,6 +323,10 @@ class GuidanceCore:
                 s.reject(kind, ais, now)
             else:
                 s.contact(ais, self._sample_time(msg, t), kind, now)
+        elif kind == "MISSION_CURRENT" and self.cfg.goals.source == "mission":
+            change = self.mission_watch.on_mission_current(int(msg.total), now)
+            if change is not None and not self.setup.downloading:
+                self._mission_changed(change.reason, now)
         elif kind == "HOME_POSITION":
             self.setup.origin_from(msg.latitude / 1e7, msg.longitude / 1e7, "HOME_POSITION",
                                    now)
@@ -406,6 +417,29 @@ class GuidanceCore:
         self.status.link_up = False
         self.steering.reset_reference()
 
+    # --- the autopilot's mission changing under us ------------------------------------------
+    def _mission_changed(self, reason: str, now: float) -> None:
+        self.out.log(now, "mission", state="changed", reason=reason)
+        self.view.event(said.MissionChanged(), now)
+        self._mission_recheck = False
+        self._mission_announced = True
+        self.setup.request_mission(now, "changed")
+
+    def _mission_downloaded(self, items: list[Any], goals: int, now: float) -> None:
+        """A download finished: the first, one after a change, or the periodic re-check."""
+        watch = self.mission_watch
+        if self._mission_recheck:
+            self._mission_recheck = False
+            change = watch.compare(items, now)
+            if change is not None:
+                self.out.log(now, "mission", state="changed", reason=change.reason)
+                self.view.event(said.MissionChanged(goals), now)
+            return
+        watch.loaded(items, now)
+        if self._mission_announced:
+            self._mission_announced = False
+            self.view.event(said.MissionChanged(goals), now)
+
     # --- timers ---------------------------------------------------------------------------
     def _tick(self, t: VehicleTime) -> None:
         now = t.now_s
@@ -417,6 +451,10 @@ class GuidanceCore:
             self.out.send(mm.companion_heartbeat())
         self._tick_link(now)
         self.setup.tick(now)
+        if (self.cfg.goals.source == "mission" and not self.setup.downloading
+                and self.mission_watch.recheck_due(now)):
+            self._mission_recheck = True
+            self.setup.request_mission(now, "recheck")
         if now - self._last_cycle_s >= 1.5 * self.period_s:
             self._guarded_cycle(t)
 

@@ -6,6 +6,7 @@ Pure; what it learns is logged into the outbox.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from papf_companion.geodesy import LocalFrame
@@ -31,6 +32,10 @@ class GoalSetup:
         self.commander = commander
         self.status = status
         self.mission: MissionDownload | None = None
+        self._reason = ""
+        self.on_downloaded: Callable[[list[Any], int, float], None] | None = None
+        """Called with the items (home included), the waypoint count and the time when a
+        download finishes (the core's mission watch)."""
 
     @property
     def downloading(self) -> bool:
@@ -76,15 +81,18 @@ class GoalSetup:
                      safety_margin_m=self.steering.moving.safety_margin_m)
 
     # --- the autopilot's mission ----------------------------------------------------------
-    def request_mission(self, now_s: float) -> None:
+    def request_mission(self, now_s: float, reason: str = "") -> None:
+        """`reason` goes in the `mission` records ("recheck": the periodic comparison,
+        "changed": the autopilot said so; "" the link came up)."""
         target = self.commander.target
         if target is None:
             return
+        self._reason = reason
         conn = self.cfg.connection
         self.mission = MissionDownload(*target, system_id=conn.source_system,
                                        component_id=conn.source_component)
         self.out.send_all(self.mission.start(now_s))
-        self.out.log(now_s, "mission", state="downloading")
+        self.out.log(now_s, "mission", state="downloading", reason=reason)
 
     def on_message(self, msg: Any, now_s: float) -> None:
         if self.mission is not None and self.downloading:
@@ -116,5 +124,7 @@ class GoalSetup:
             radius = item.param2 if item.param2 > 0 else self.cfg.goals.acceptance_radius_m
             goals.append(Goal(x, y, radius))
         self.out.log(now_s, "mission", state="downloaded", items=len(m.items),
-                     waypoints=len(goals))
+                     waypoints=len(goals), reason=self._reason)
         self.set_goals(goals, now_s)
+        if self.on_downloaded is not None:
+            self.on_downloaded(list(m.items), len(goals), now_s)

@@ -21,6 +21,7 @@ MSG_AIS_VESSEL = 301
 MSG_HOME_POSITION = 242
 MSG_SYS_STATUS = 1
 MSG_EKF_STATUS_REPORT = 193
+MSG_MISSION_CURRENT = 42
 CMD_REQUEST_MESSAGE = 512
 # REQUEST_DATA_STREAM fallback: the stream group (MAV_DATA_STREAM_*) carrying each message.
 # AIS_VESSEL has no standard group (ArduPilot sends it in its ADSB group): no fallback.
@@ -31,19 +32,24 @@ STREAM_OF_MESSAGE = {
     MSG_GPS_RAW_INT: 2,  # EXTENDED_STATUS
     MSG_SYS_STATUS: 2,  # EXTENDED_STATUS
     MSG_EKF_STATUS_REPORT: 12,  # EXTRA3
+    MSG_MISSION_CURRENT: 2,  # EXTENDED_STATUS
 }
 READINESS_RATE_HZ = 1.0
 """EKF_STATUS_REPORT rate under takeover: what says when the vehicle can arm."""
+MISSION_CURRENT_RATE_HZ = 1.0
+"""With goals from the mission: MISSION_CURRENT.total tells an edit in the ground station."""
 
 
 class TelemetryRequests:
     def __init__(self, link: VehicleLink, cfg: TelemetryConfig, out: Outbox, *,
-                 readiness: bool) -> None:
+                 readiness: bool, mission: bool = False) -> None:
         self.link = link
         self.cfg = cfg
         self.out = out
         self.readiness = readiness
         """Also ask for SYS_STATUS and EKF_STATUS_REPORT (takeover: when can it arm)."""
+        self.mission = mission
+        """Also ask for MISSION_CURRENT (goals from the mission: notice edits)."""
         self._queue: list[tuple[int, float]] = []
         self._current: tuple[int, float] | None = None
 
@@ -58,6 +64,8 @@ class TelemetryRequests:
             # SYS_STATUS shares GPS_RAW_INT's stream group
             wanted += [(MSG_SYS_STATUS, t.gps_raw_rate_hz),
                        (MSG_EKF_STATUS_REPORT, READINESS_RATE_HZ)]
+        if self.mission:
+            wanted.append((MSG_MISSION_CURRENT, MISSION_CURRENT_RATE_HZ))
         return wanted
 
     def start(self, now_s: float) -> None:

@@ -418,10 +418,11 @@ def test_mission_uploaded_by_ground_station_is_followed(tmp_path) -> None:
                       overrides={"goals": {"source": "mission", "waypoints": []}})
     assert_voyage(result, "ops_mission.yaml")
     # the service came up on a vehicle already running (the upload went first): the link came
-    # up once and stayed up, and the mission was read once
+    # up once and stayed up, and the mission was read once (then only re-read to compare)
     lost = [e for e in result.events if e["event"] == "link" and e.get("state") == "lost"]
     assert not lost, lost
-    done = [e for e in result.events_of("mission") if e.get("state") == "downloaded"]
+    done = [e for e in result.events_of("mission") if e.get("state") == "downloaded"
+            and e.get("reason") != "recheck"]
     assert len(done) == 1 and done[0]["items"] == 4 and done[0]["waypoints"] == 3, done
     planned = result.events_of("goals")[-1]["goals"]
     assert len(planned) == 3
