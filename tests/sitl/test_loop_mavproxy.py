@@ -1,0 +1,133 @@
+"""MAVProxy, the real ground station, as a third process on the loop: sitl-boat and the
+service in lockstep, MAVProxy watching on its own connection (it never joins the lockstep,
+so it never holds the simulation back).
+
+A lockstep ground-station client paces the voyage: it lets simulated time run only once
+MAVProxy is connected, and until the head-on encounter is over. Then MAVProxy is told
+`mode MANUAL` on its console, as an operator would type it; the service must yield. MAVProxy's
+own tlog must hold the companion's heartbeat, its intent texts in order and its named values.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+from pymavlink import mavutil
+from sitl.limits import SPEEDUP
+from support.loop import gcs, run_loop, tlog_messages
+from support.processes import BIN, SitlProcess
+
+pytestmark = pytest.mark.sitl
+
+HEAD_ON = 235100001
+COMPANION = (1, 191)
+MAVPROXY = (255, 230)
+MANUAL = 0
+GUARD_S = 90.0
+"""Wall seconds a wait may take before the test counts as hung (never decides a result)."""
+
+
+def mavproxy_tlog_messages(root: Path) -> list[Any]:
+    out = []
+    for path in sorted(glob.glob(str(root / "**" / "*.tlog"), recursive=True)):
+        log = mavutil.mavlink_connection(path)
+        try:
+            while (msg := log.recv_match()) is not None:
+                if msg.get_type() != "BAD_DATA":
+                    out.append(msg)
+        finally:
+            log.close()
+    return out
+
+
+def who(msg: Any) -> tuple[int, int]:
+    return msg.get_srcSystem(), msg.get_srcComponent()
+
+
+def test_mavproxy_sees_the_service_s_intent_and_its_mode_change_makes_it_yield(
+        tmp_path: Path) -> None:
+    mp_dir = tmp_path / "mavproxy"
+    mp_dir.mkdir()
+    procs: list[subprocess.Popen[str]] = []
+
+    def operator(sitl: SitlProcess, service: subprocess.Popen[str]) -> dict[str, Any]:
+        pacer = gcs(sitl.port)  # joined to the lockstep: time runs as it reads
+        mp = subprocess.Popen(
+            [sys.executable, str(BIN / "mavproxy.py"), f"--master=tcp:127.0.0.1:{sitl.port}",
+             "--state-basedir", str(mp_dir), "--aircraft", "boat"], cwd=mp_dir,
+            stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            text=True)
+        procs.append(mp)
+        texts: list[str] = []
+        modes: list[int] = []
+        try:
+            end = time.monotonic() + GUARD_S
+            state = "wait_mavproxy"
+            while time.monotonic() < end and state != "yielded":
+                msg = pacer.recv_match(type=["HEARTBEAT", "STATUSTEXT"], blocking=True,
+                                       timeout=0.5)
+                if msg is None:
+                    continue
+                if msg.get_type() == "STATUSTEXT" and who(msg) == COMPANION:
+                    texts.append(msg.text)
+                if state == "wait_mavproxy":
+                    if msg.get_type() == "HEARTBEAT" and who(msg) == MAVPROXY:
+                        state = "voyage"
+                    else:
+                        time.sleep(0.05)  # hold simulated time until MAVProxy is on the link
+                elif state == "voyage":
+                    if any(t.startswith(f"Clear of {HEAD_ON}") for t in texts):
+                        assert mp.stdin is not None
+                        mp.stdin.write("mode MANUAL\n")
+                        mp.stdin.flush()
+                        state = "mode"
+                elif msg.get_type() == "HEARTBEAT" and who(msg) == (1, 1):
+                    modes.append(msg.custom_mode)
+                    if msg.custom_mode == MANUAL and any(t.startswith("Yielded") for t in texts):
+                        state = "yielded"
+            assert state == "yielded", (state, texts)
+            time.sleep(1.0)  # MAVProxy logs what it has received
+        finally:
+            pacer.close()
+            service.send_signal(signal.SIGTERM)
+        return {"texts": texts, "modes": modes}
+
+    try:
+        result = run_loop(tmp_path, "head_on.yaml", speedup=SPEEDUP, max_wall_s=GUARD_S,
+                          during=operator)
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                os.kill(p.pid, signal.SIGTERM)
+                try:
+                    p.wait(10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait(5)
+    assert result.service_rc == 0, result.service_stderr
+    # the service saw the change as the operator's and stopped steering
+    modes = [e for e in result.events_of("mode") if e["new"] == "MANUAL" and e["old"] == "GUIDED"]
+    assert modes and modes[0]["by"] == "operator", modes
+    targets = [m.time_boot_ms / 1000.0 for m in tlog_messages(result.out / "companion.tlog")
+               if m.get_type() == "SET_ATTITUDE_TARGET"]
+    assert targets and not [t for t in targets if t > modes[0]["t_s"] + 0.5]
+    logged = mavproxy_tlog_messages(mp_dir)
+    mine = [m for m in logged if who(m) == COMPANION]
+    assert any(m.get_type() == "HEARTBEAT" and m.type == 18 for m in mine)  # onboard controller
+    texts = [m.text for m in mine if m.get_type() == "STATUSTEXT"]
+    order = [next((i for i, t in enumerate(texts) if t.startswith(prefix)), None) for prefix in (
+        "Engaged: GUIDED, goal 1/1", f"Avoid {HEAD_ON} head-on: stbd", f"Clear of {HEAD_ON}",
+        "Yielded to MANUAL (operator)")]
+    assert None not in order and order == sorted(order), texts
+    names = {m.name for m in mine if m.get_type() == "NAMED_VALUE_FLOAT"}
+    assert names == {"PAPF_CPA", "PAPF_TCPA", "PAPF_CLR", "PAPF_GOAL", "PAPF_STAT"}
+    cpa = [m.value for m in mine if m.get_type() == "NAMED_VALUE_FLOAT" and m.name == "PAPF_CPA"]
+    assert any(v > 0 for v in cpa) and any(v == -1.0 for v in cpa)
