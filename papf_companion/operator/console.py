@@ -24,9 +24,15 @@ def status_line(st: Any) -> str:
         return (f"t={st.t_s:7.1f}s no link (waiting for the autopilot) goal "
                 f"{st.goals_reached}/{st.goals_total}")
     return (f"t={st.t_s:7.1f}s mode={st.mode or '?':<8} "
-            f"{'GUIDING' if st.engaged else 'idle   '} goal {st.goals_reached}/"
+            f"{_doing(st)} goal {st.goals_reached}/"
             f"{st.goals_total} pos=({st.x_m:7.1f},{st.y_m:7.1f}) v={st.speed_mps:4.2f} "
             f"contacts={st.contacts} {st.failsafe}").rstrip()
+
+
+def _doing(st: Any) -> str:
+    if not st.engaged:
+        return "idle   "
+    return "SHADOW " if getattr(st, "shadow", False) else "GUIDING"
 
 
 class ConsoleLine:

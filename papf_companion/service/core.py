@@ -115,7 +115,7 @@ class GuidanceCore:
                                  chart_obstacles(cfg, margin_m=0.0), margin_m=cfg.chart.margin_m,
                                  max_heading_lag_rad=g.max_heading_lag_rad, cpu_time=cpu_time)
         self.goals = GoalKeeper(static, cfg.planner.goal_clearance_m)
-        self.status = ServiceStatus()
+        self.status = ServiceStatus(shadow=shadow)
         self.setup = GoalSetup(cfg, self.out, self.sensing, self.goals, self.steering,
                                self.commander, self.status)
         self.cycler = GuidanceCycle(

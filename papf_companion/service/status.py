@@ -26,3 +26,5 @@ class ServiceStatus:
     contacts: int = 0
     failsafe_events: list[dict[str, Any]] = field(default_factory=list)
     cycles: int = 0
+    shadow: bool = False
+    """Shadow mode: `engaged` means planning, nothing is commanded."""

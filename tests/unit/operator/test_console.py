@@ -84,3 +84,13 @@ def test_run_says_no_link_while_nothing_answers(tmp_path: Path) -> None:
         proc.terminate()
         proc.wait(20)
     assert any("no link (waiting for the autopilot)" in line for line in seen), seen
+
+
+def test_shadow_mode_never_reads_as_guiding() -> None:
+    from papf_companion.operator.console import status_line
+    from papf_companion.service.status import ServiceStatus
+
+    st = ServiceStatus(link_up=True, mode="AUTO", engaged=True, shadow=True)
+    assert "SHADOW" in status_line(st) and "GUIDING" not in status_line(st)
+    st.shadow = False
+    assert "GUIDING" in status_line(st)
