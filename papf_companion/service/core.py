@@ -44,6 +44,8 @@ from papf_companion.mavlink import events as ev
 from papf_companion.mavlink import messages as mm
 from papf_companion.mavlink.mission import MissionDownload
 from papf_companion.mavlink.vehicle import VehicleLink
+from papf_companion.operator import intent as said
+from papf_companion.operator.mission_watch import MissionWatch
 from papf_companion.planning.moving import MovingParams
 from papf_companion.service.config import ServiceConfig, chart_obstacles
 from papf_companion.service.cycle import (
@@ -55,6 +57,7 @@ from papf_companion.service.cycle import (
 )
 from papf_companion.service.goal_setup import GoalSetup
 from papf_companion.service.keepup import KeepUp
+from papf_companion.service.operator_view import OperatorView
 from papf_companion.service.sensing import Sensing
 from papf_companion.service.status import ServiceStatus
 from papf_companion.service.telemetry import TelemetryRequests
@@ -103,7 +106,8 @@ class GuidanceCore:
         self.period_s = 1.0 / g.rate_hz
         self.params = VehicleParams(self.link, self.out, self.period_s)
         self.telemetry = TelemetryRequests(self.link, cfg.telemetry, self.out,
-                                           readiness=g.engagement == "takeover")
+                                           readiness=g.engagement == "takeover",
+                                           mission=cfg.goals.source == "mission")
         self.sensing = Sensing(cfg.filter, cfg.contact_tracking, self.out)
         self.moving_params = MovingParams(**cfg.contacts)
         static = chart_obstacles(cfg)
@@ -111,7 +115,7 @@ class GuidanceCore:
                                  chart_obstacles(cfg, margin_m=0.0), margin_m=cfg.chart.margin_m,
                                  max_heading_lag_rad=g.max_heading_lag_rad, cpu_time=cpu_time)
         self.goals = GoalKeeper(static, cfg.planner.goal_clearance_m)
-        self.status = ServiceStatus()
+        self.status = ServiceStatus(shadow=shadow)
         self.setup = GoalSetup(cfg, self.out, self.sensing, self.goals, self.steering,
                                self.commander, self.status)
         self.cycler = GuidanceCycle(
@@ -120,6 +124,14 @@ class GuidanceCore:
             self.out, self.status, at_last_goal_hold=g.at_last_goal == "hold",
             estimate_every_s=cfg.logs.estimate_every_s, hold_confirm_s=self.hold_confirm_s(),
             on_finished=self._finished)
+        self.view = OperatorView(self.out, self.status)
+        """STATUSTEXT / NAMED_VALUE_FLOAT for the ground station (service.operator_view)."""
+        self.cycler.view = self.view
+        self.mission_watch = MissionWatch()
+        """Notices a mission edited in the ground station (operator.mission_watch)."""
+        self._mission_recheck = False
+        self._mission_announced = False
+        self.setup.on_downloaded = self._mission_downloaded
         self.transport_open = False
         """Set by the shell: whether a transport carries what we send."""
         self.cycle_due = False
@@ -159,6 +171,7 @@ class GuidanceCore:
                      origin=({"lat_deg": c.origin[0], "lon_deg": c.origin[1]}
                              if c.origin else None),
                      engagement=c.guidance.engagement, command=c.guidance.command,
+                     shadow=self.shadow,
                      rate_hz=c.guidance.rate_hz, time_scale=c.clock.time_scale)
         self.setup.log_chart(now_s)
         return self.out.take()
@@ -219,11 +232,12 @@ class GuidanceCore:
         st.engaged = False
         self.release_at_s = now_s + EXIT_LINGER_S
         self.out.log(now_s, "stopping", reason=reason)
-        if (self.cfg.guidance.on_exit == "hold" and was_guiding and self.transport_open
-                and self.link.connected and not st.finished):
+        hold = (self.cfg.guidance.on_exit == "hold" and was_guiding and self.transport_open
+                and self.link.connected and not st.finished)
+        if hold:
             self.cycler.request_hold(now_s, "service stopping")
-            return True
-        return False
+        self.view.event(said.Stopping(reason), now_s)
+        return hold
 
     def may_leave(self, now_s: float) -> bool:
         """Stopping: whether the service may go. In lockstep not before the release time
@@ -309,6 +323,10 @@ class GuidanceCore:
                 s.reject(kind, ais, now)
             else:
                 s.contact(ais, self._sample_time(msg, t), kind, now)
+        elif kind == "MISSION_CURRENT" and self.cfg.goals.source == "mission":
+            change = self.mission_watch.on_mission_current(int(msg.total), now)
+            if change is not None and not self.setup.downloading:
+                self._mission_changed(change.reason, now)
         elif kind == "HOME_POSITION":
             self.setup.origin_from(msg.latitude / 1e7, msg.longitude / 1e7, "HOME_POSITION",
                                    now)
@@ -347,6 +365,9 @@ class GuidanceCore:
             log(now, "mode", old=event.old, new=event.new,
                 by="operator" if operator else (
                     "vehicle" if event.old in (None, BOOTING) else "service"))
+            if operator and (self.status.engaged or self.cycler.has_steered) \
+                    and not self.shadow:
+                self.view.event(said.Yielded(event.new, "operator"), now)
             if operator:
                 self.safety.reset_latch()
                 self.steering.reset_reference()
@@ -396,6 +417,29 @@ class GuidanceCore:
         self.status.link_up = False
         self.steering.reset_reference()
 
+    # --- the autopilot's mission changing under us ------------------------------------------
+    def _mission_changed(self, reason: str, now: float) -> None:
+        self.out.log(now, "mission", state="changed", reason=reason)
+        self.view.event(said.MissionChanged(), now)
+        self._mission_recheck = False
+        self._mission_announced = True
+        self.setup.request_mission(now, "changed")
+
+    def _mission_downloaded(self, items: list[Any], goals: int, now: float) -> None:
+        """A download finished: the first, one after a change, or the periodic re-check."""
+        watch = self.mission_watch
+        if self._mission_recheck:
+            self._mission_recheck = False
+            change = watch.compare(items, now)
+            if change is not None:
+                self.out.log(now, "mission", state="changed", reason=change.reason)
+                self.view.event(said.MissionChanged(goals), now)
+            return
+        watch.loaded(items, now)
+        if self._mission_announced:
+            self._mission_announced = False
+            self.view.event(said.MissionChanged(goals), now)
+
     # --- timers ---------------------------------------------------------------------------
     def _tick(self, t: VehicleTime) -> None:
         now = t.now_s
@@ -407,6 +451,10 @@ class GuidanceCore:
             self.out.send(mm.companion_heartbeat())
         self._tick_link(now)
         self.setup.tick(now)
+        if (self.cfg.goals.source == "mission" and not self.setup.downloading
+                and self.mission_watch.recheck_due(now)):
+            self._mission_recheck = True
+            self.setup.request_mission(now, "recheck")
         if now - self._last_cycle_s >= 1.5 * self.period_s:
             self._guarded_cycle(t)
 
