@@ -58,6 +58,7 @@ class NmeaAisReader:
         self._reopen_s = reopen_s
         self._wake = asyncio.Event()
         self._udp: asyncio.DatagramTransport | None = None
+        self._sock: socket.socket | None = None
         self._serial: serial.Serial | None = None
         self._fd = -1
         self._loop: asyncio.AbstractEventLoop | None = None
@@ -86,9 +87,17 @@ class NmeaAisReader:
         try:
             if ep.kind == "udp":
                 family = socket.AF_INET6 if ":" in ep.host else socket.AF_INET
+                sock = socket.socket(family, socket.SOCK_DGRAM)
+                try:
+                    sock.bind((ep.host, ep.port))
+                    sock.setblocking(False)
+                except OSError:
+                    sock.close()
+                    raise
                 transport, _ = await self._loop.create_datagram_endpoint(
-                    lambda: _Udp(self), local_addr=(ep.host, ep.port), family=family)
+                    lambda: _Udp(self), sock=sock)
                 self._udp = transport  # type: ignore[assignment]
+                self._sock = sock  # kept for pump()
             else:
                 self._open_serial()
         except (OSError, serial.SerialException) as exc:
@@ -112,6 +121,7 @@ class NmeaAisReader:
         if self._udp is not None:
             self._udp.close()
             self._udp = None
+            self._sock = None
         self._close_serial()
         self._wake.set()
 
@@ -163,6 +173,34 @@ class NmeaAisReader:
             self._queue.append((now, sample))
         if samples:
             self._wake.set()
+
+    def pump(self) -> int:
+        """Read what the source already holds, now, without waiting for the event loop to
+        call back (never blocks); returns the datagrams (or serial reads) taken.
+
+        A lockstep simulator sends its NMEA datagrams before the TIMESYNC request that ends
+        its frame, and loopback UDP is in our socket when `sendto` returns: pumping at that
+        request makes what the service knows at each frame independent of which socket the
+        event loop happens to serve first.
+        """
+        taken = 0
+        sock = self._sock
+        if sock is not None:
+            while True:
+                try:
+                    data = sock.recv(65536)
+                except (BlockingIOError, InterruptedError):
+                    break
+                except OSError as exc:  # e.g. ICMP errors reported on the socket
+                    self.last_error = str(exc)
+                    break
+                self._received(data, datagram=True)
+                taken += 1
+        elif self._serial is not None:
+            before = self.decoder.counters["bytes_in"]
+            self._on_readable()
+            taken += int(self.decoder.counters["bytes_in"] != before)
+        return taken
 
     # -- output ------------------------------------------------------------------------------
     def drain(self) -> list[Item]:

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from papf_companion.estimation.samples import AisSample
+from papf_companion.estimation.samples import AisSample, Rejected
 from papf_companion.guidance.outputs import Intent, Outputs
 from papf_companion.mavlink import messages as mm
 from papf_companion.mavlink.codec import MavCodec
@@ -25,6 +25,7 @@ from papf_companion.mavlink.tlog import TlogWriter
 from papf_companion.mavlink.transport import LinkClosed, Transport, connect_with_retry
 from papf_companion.mavlink.urls import parse_url
 from papf_companion.mavlink.vehicle import VehicleLink
+from papf_companion.nmea.reader import NmeaAisReader, NmeaSourceError
 from papf_companion.service.clock import VehicleClock
 from papf_companion.service.config import ServiceConfig
 from papf_companion.service.core import EXIT_LINGER_S, GuidanceCore, VehicleTime
@@ -32,7 +33,7 @@ from papf_companion.service.eventlog import EventLog
 from papf_companion.service.keepup import KeepUp
 from papf_companion.service.status import ServiceStatus
 
-__all__ = ["EXIT_LINGER_S", "CompanionService", "ServiceStatus"]
+__all__ = ["EXIT_LINGER_S", "CompanionService", "NmeaSourceError", "ServiceStatus"]
 
 LOCKSTEP_MISSING_S = 2.0
 """Lockstep: vehicle seconds of telemetry without a TIMESYNC request before the service says
@@ -72,6 +73,8 @@ class CompanionService:
         self._batching = False
         self._connect_errors = 0
         self._cpu_start_s = time.process_time()
+        self.nmea: NmeaAisReader | None = None
+        """The NMEA AIS feed (`contacts.nmea`), open while `run` runs."""
         self.core = GuidanceCore(cfg, exit_when_done=exit_when_done, shadow=shadow,
                                  cpu_time=time.process_time)
         self._apply(self.core.out.take())
@@ -148,6 +151,11 @@ class CompanionService:
     async def run(self, stop: asyncio.Event) -> ServiceStatus:
         """Run until `stop` is set; on the way out stop commanding and request HOLD."""
         self._apply(self.core.start(self.now_s(), str(self.endpoint)))
+        try:
+            await self.open_nmea()
+        except NmeaSourceError:
+            self.close_logs()
+            raise
         self._cpu_start_s = time.process_time()
         io_task = asyncio.create_task(self.io_loop(stop))
         timer_task = asyncio.create_task(self.timer_loop(stop))
@@ -243,6 +251,8 @@ class CompanionService:
         return self.cfg.clock.lockstep and not self._lockstep_warned
 
     def _run_due_cycle(self) -> None:
+        if not self._timesync_driven:
+            self.drain_nmea()
         if self.core.cycle_due:
             self._apply(self.core.cycle(self._time()))
 
@@ -289,6 +299,7 @@ class CompanionService:
                     core.rebase(step)
             now = self.now_s()
             self._last_timesync_s = now
+            self.drain_nmea(at_s=now)
             if core.release_at_s is not None and core.may_leave(now):
                 core.cycle_due = False
                 return
@@ -320,7 +331,49 @@ class CompanionService:
 
     def tick(self) -> None:
         """Timer work (heartbeat, command retries, link timeout, cycles when data stops)."""
+        if not self._timesync_driven:
+            self.drain_nmea()
         self._apply(self.core.tick(self._time()))
+
+    # --- the NMEA AIS feed ----------------------------------------------------------------
+    async def open_nmea(self) -> None:
+        """Bind the UDP port or open the serial device of `contacts.nmea` (if set).
+
+        NmeaSourceError (port in use, no such device) ends the start-up: a source that
+        cannot be opened is a setup error the operator must fix (`papf-companion run` exits
+        2), not something to retry silently while the boat goes without its traffic.
+        """
+        url = self.cfg.nmea.url
+        if url is None or self.nmea is not None:
+            return
+        reader = NmeaAisReader(url, now_s=self.now_s, own_mmsi=self.cfg.nmea.own_mmsi)
+        await reader.start()
+        self.nmea = reader
+        self._event("nmea", state="open", source=str(reader.endpoint),
+                    address=list(reader.local_address) if reader.local_address else None)
+
+    def drain_nmea(self, at_s: float | None = None) -> None:
+        """Hand what the NMEA feed decoded since the last call to the tracker (AIS_VESSEL's
+        tracker: merged by MMSI). Each report is dated when it arrived on the vehicle clock,
+        or `at_s` (lockstep: the frame's time, which is when the simulator sent it)."""
+        reader = self.nmea
+        if reader is None:
+            return
+        reader.pump()
+        for t_s, item in reader.drain():
+            if isinstance(item, Rejected):
+                self._apply(self.core.on_contact_rejected(item, "NMEA", self.now_s()))
+            else:
+                self.on_contact(item, "NMEA", sample_t_s=t_s if at_s is None else at_s)
+
+    async def close_nmea(self) -> None:
+        """Close the feed and log its counters (sentences, decoded, rejected, dropped)."""
+        reader, self.nmea = self.nmea, None
+        if reader is None:
+            return
+        await reader.close()
+        self._event("nmea", state="closed", source=str(reader.endpoint), **reader.counters,
+                    last_error=reader.last_error or None)
 
     def on_contact(self, sample: AisSample, source: str, sample_t_s: float | None = None
                    ) -> None:
@@ -355,6 +408,7 @@ class CompanionService:
             await asyncio.sleep(0.005 if lockstep else 0.02)
             if not lockstep:
                 self._apply(core.tick_link(self.now_s()))  # the timer stops with a stop
+        await self.close_nmea()
         self._apply(core.summary(self.now_s(), time.process_time() - self._cpu_start_s))
 
     def close_logs(self) -> None:

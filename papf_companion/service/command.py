@@ -63,7 +63,7 @@ def check_command(args: argparse.Namespace) -> int:
 def run_command(args: argparse.Namespace) -> int:
     import dataclasses
 
-    from papf_companion.service.app import CompanionService
+    from papf_companion.service.app import CompanionService, NmeaSourceError
     from papf_companion.service.config import load_service_config
 
     try:
@@ -96,7 +96,12 @@ def run_command(args: argparse.Namespace) -> int:
     service = CompanionService(cfg, log_dir=args.log_dir, progress=progress,
                                exit_when_done=args.exit_when_done)
     print(f"papf-companion: connecting to {cfg.connection.url}", file=sys.stderr, flush=True)
-    return asyncio.run(_run(service, args.exit_when_done, progress))
+    try:
+        return asyncio.run(_run(service, args.exit_when_done, progress))
+    except NmeaSourceError as exc:
+        print(f"papf-companion: {exc}; check contacts.nmea in {cfg.source or 'the config'} "
+              "(a free UDP port, or the serial device of the AIS receiver)", file=sys.stderr)
+        return 2
 
 
 def log_dir_problem(path: Path) -> str | None:

@@ -176,6 +176,12 @@ class GuidanceCore:
         self.sensing.contact(sample, sample_t_s, source, t.now_s)
         return self.out.take()
 
+    def on_contact_rejected(self, rejected: Rejected, source: str, now_s: float) -> Outputs:
+        """A report from a second contact source that could not be decoded: logged (and
+        counted) as a refused AIS_VESSEL is."""
+        self.sensing.reject(source, rejected, now_s)
+        return self.out.take()
+
     def tick(self, t: VehicleTime) -> Outputs:
         """Timer work: heartbeat, command retries, link timeout, a cycle when data stops."""
         self._tick(t)
