@@ -33,6 +33,10 @@ from papf_companion.planning.moving import (
 )
 from papf_companion.planning.obstacles import ObstacleSet
 
+ChartQuery = Callable[[float, float, Goal, bool], ObstacleSet]
+"""(x_m, y_m, goal, raw) -> the chart's obstacles in range of (x_m, y_m) and of the goal:
+the margin-grown outlines, or the true ones with `raw` (a ChartIndex range query)."""
+
 
 @dataclass(frozen=True, slots=True)
 class PlanStep:
@@ -47,7 +51,8 @@ class Steering:
 
     def __init__(self, planner: PlannerParams, moving: MovingParams, static: ObstacleSet,
                  static_raw: ObstacleSet, *, margin_m: float, max_heading_lag_rad: float,
-                 cpu_time: Callable[[], float] | None = None) -> None:
+                 cpu_time: Callable[[], float] | None = None,
+                 chart_query: ChartQuery | None = None) -> None:
         self.planner = planner
         self.moving = moving
         self.static = static
@@ -55,6 +60,8 @@ class Steering:
         self.margin_m = margin_m
         self.max_heading_lag_rad = max_heading_lag_rad
         self._cpu = cpu_time
+        self.chart_query = chart_query
+        """None: every step plans on the whole chart (`static`, `static_raw`)."""
         self.memory = PlannerMemory()
         self.encounters: EncounterMemory | None = None
         self.ref_heading_enu_rad: float | None = None
@@ -89,14 +96,17 @@ class Steering:
         own = OwnShip(est.x_m, est.y_m, ref, max(0.0, self.ref_speed_mps))
         picture, self.encounters = moving_obstacles(
             own, (est.vx_mps, est.vy_mps), contacts, self.moving, self.encounters)
-        inputs = PlannerInputs(own, goal, self.static, moving=picture.current,
+        query = self.chart_query
+        static = self.static if query is None else query(est.x_m, est.y_m, goal, False)
+        inputs = PlannerInputs(own, goal, static, moving=picture.current,
                                predicted=picture.predicted)
         cpu0 = self._meter()
         out, memory = plan(inputs, self.planner, self.memory)
         if out.status is Status.INSIDE_OBSTACLE and self.margin_m > 0:
             # Inside the planning margin but outside the outline itself: steer out on the
             # true outlines (their field is steep this close) rather than stop and drift.
-            raw = replace(inputs, obstacles=self.static_raw)
+            raw = replace(inputs, obstacles=self.static_raw if query is None
+                          else query(est.x_m, est.y_m, goal, True))
             out_raw, memory_raw = plan(raw, self.planner, self.memory)
             if out_raw.status is not Status.INSIDE_OBSTACLE:
                 out, memory = out_raw, memory_raw

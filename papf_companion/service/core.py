@@ -23,6 +23,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
+from papf_companion.chart.index import ChartIndex, planner_range_m
 from papf_companion.estimation.decode import (
     decode_ais_vessel,
     decode_attitude,
@@ -44,7 +45,9 @@ from papf_companion.mavlink import events as ev
 from papf_companion.mavlink import messages as mm
 from papf_companion.mavlink.mission import MissionDownload
 from papf_companion.mavlink.vehicle import VehicleLink
+from papf_companion.planning import Goal
 from papf_companion.planning.moving import MovingParams
+from papf_companion.planning.obstacles import ObstacleSet
 from papf_companion.service.config import ServiceConfig, chart_obstacles
 from papf_companion.service.cycle import (
     CauseCheck,
@@ -107,13 +110,16 @@ class GuidanceCore:
         self.sensing = Sensing(cfg.filter, cfg.contact_tracking, self.out)
         self.moving_params = MovingParams(**cfg.contacts)
         static = chart_obstacles(cfg)
+        static_raw = chart_obstacles(cfg, margin_m=0.0)
         self.steering = Steering(cfg.planner, self.moving_params, static,
-                                 chart_obstacles(cfg, margin_m=0.0), margin_m=cfg.chart.margin_m,
-                                 max_heading_lag_rad=g.max_heading_lag_rad, cpu_time=cpu_time)
+                                 static_raw, margin_m=cfg.chart.margin_m,
+                                 max_heading_lag_rad=g.max_heading_lag_rad, cpu_time=cpu_time,
+                                 chart_query=self._chart_query(static, static_raw))
         self.goals = GoalKeeper(static, cfg.planner.goal_clearance_m)
         self.status = ServiceStatus()
         self.setup = GoalSetup(cfg, self.out, self.sensing, self.goals, self.steering,
                                self.commander, self.status)
+        self.setup.query_range_m = round(self.query_range_m, 1)
         self.cycler = GuidanceCycle(
             Pieces(self.link, self.sensing, self.engagement, self.arming, self.safety,
                    self.params, self.keepup, self.goals, self.steering, self.commander),
@@ -133,6 +139,23 @@ class GuidanceCore:
         if cfg.origin:
             self.sensing.start(LocalFrame(*cfg.origin))
             self.setup.config_goals(0.0)
+
+    def _chart_query(self, static: ObstacleSet, static_raw: ObstacleSet
+                     ) -> Callable[[float, float, Goal, bool], ObstacleSet]:
+        """Each planner step sees only the chart within `query_range_m` of the boat (and
+        what is near its goal): an STRtree query, so a chart of thousands of features costs
+        the step what its neighbourhood costs. The same neighbourhood is the same set object,
+        so the planner's per-set memo carries over from step to step."""
+        c = self.cfg
+        self.static_index, self.raw_index = ChartIndex(static), ChartIndex(static_raw)
+        self.query_range_m = c.chart.query_range_m or planner_range_m(c.planner)
+        range_m, clearance_m = self.query_range_m, c.planner.goal_clearance_m
+
+        def query(x_m: float, y_m: float, goal: Goal, raw: bool) -> ObstacleSet:
+            index = self.raw_index if raw else self.static_index
+            return index.in_range(x_m, y_m, range_m, (goal.x_m, goal.y_m), clearance_m)
+
+        return query
 
     @property
     def frame(self) -> LocalFrame | None:

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import shapely
+
 from papf_companion.geodesy import LocalFrame
 from papf_companion.guidance.commanding import Commander
 from papf_companion.guidance.goals import GoalKeeper
@@ -18,6 +20,9 @@ from papf_companion.planning import Goal
 from papf_companion.service.config import ServiceConfig, waypoint_local
 from papf_companion.service.sensing import Sensing
 from papf_companion.service.status import ServiceStatus
+
+CHART_EVENT_MAX_VERTICES = 20_000
+"""Above this many outline vertices the `chart` event gives counts and bounds only."""
 
 
 class GoalSetup:
@@ -31,6 +36,8 @@ class GoalSetup:
         self.commander = commander
         self.status = status
         self.mission: MissionDownload | None = None
+        self.query_range_m: float | None = None
+        """The planner's chart query range, for the `chart` event (set by the core)."""
 
     @property
     def downloading(self) -> bool:
@@ -64,16 +71,32 @@ class GoalSetup:
         self.log_chart(now_s)
 
     def log_chart(self, now_s: float) -> None:
+        """The `chart` event: every outline in lat/lon, unless the chart has more than
+        CHART_EVENT_MAX_VERTICES vertices (a real chart's thousands of features would make
+        one line of many megabytes): then its counts and lat/lon bounds only."""
         frame = self.sensing.frame
         if frame is None:
             return
+        chart = self.cfg.chart
+        vertices = sum(len(p.exterior.coords) for p in chart.polygons)
         obstacles = []
-        for name, poly in zip(self.cfg.chart.names, self.cfg.chart.polygons, strict=True):
-            ring = [frame.to_geodetic(x, y) for x, y in poly.exterior.coords]
-            obstacles.append({"name": name, "polygon_ll": [[round(a, 8), round(b, 8)]
-                                                             for a, b in ring]})
-        self.out.log(now_s, "chart", obstacles=obstacles, margin_m=self.cfg.chart.margin_m,
-                     safety_margin_m=self.steering.moving.safety_margin_m)
+        summary: dict[str, Any] = {"obstacle_count": len(chart.polygons),
+                                   "vertex_count": vertices}
+        if vertices <= CHART_EVENT_MAX_VERTICES:
+            for name, poly in zip(chart.names, chart.polygons, strict=True):
+                ring = [frame.to_geodetic(x, y) for x, y in poly.exterior.coords]
+                obstacles.append({"name": name, "polygon_ll": [[round(a, 8), round(b, 8)]
+                                                                 for a, b in ring]})
+        else:
+            x0, y0, x1, y1 = shapely.total_bounds(list(chart.polygons))
+            corners = [frame.to_geodetic(x, y) for x in (x0, x1) for y in (y0, y1)]
+            lats, lons = [c[0] for c in corners], [c[1] for c in corners]
+            summary.update(outlines_omitted=True,
+                           bounds_ll=[[round(min(lats), 8), round(min(lons), 8)],
+                                      [round(max(lats), 8), round(max(lons), 8)]])
+        self.out.log(now_s, "chart", obstacles=obstacles, margin_m=chart.margin_m,
+                     safety_margin_m=self.steering.moving.safety_margin_m, **summary,
+                     warnings=list(chart.warnings), query_range_m=self.query_range_m)
 
     # --- the autopilot's mission ----------------------------------------------------------
     def request_mission(self, now_s: float) -> None:
