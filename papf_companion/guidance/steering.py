@@ -13,6 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 from papf_companion.estimation.ownship import OwnShipEstimate
+from papf_companion.hull import Hull, hull_centre, hull_clearances_m, own_outline
 from papf_companion.planning import (
     Goal,
     OwnShip,
@@ -44,6 +45,9 @@ class PlanStep:
 
     output: PlannerOutput
     encounters: Sequence[Encounter]
+    hull_clearance_m: float | None = None
+    """Own hull outline to the nearest true chart outline in range (None: no hull given,
+    inf: nothing in range)."""
 
 
 class Steering:
@@ -52,7 +56,7 @@ class Steering:
     def __init__(self, planner: PlannerParams, moving: MovingParams, static: ObstacleSet,
                  static_raw: ObstacleSet, *, margin_m: float, max_heading_lag_rad: float,
                  cpu_time: Callable[[], float] | None = None,
-                 chart_query: ChartQuery | None = None) -> None:
+                 chart_query: ChartQuery | None = None, hull: Hull | None = None) -> None:
         self.planner = planner
         self.moving = moving
         self.static = static
@@ -62,6 +66,9 @@ class Steering:
         self._cpu = cpu_time
         self.chart_query = chart_query
         """None: every step plans on the whole chart (`static`, `static_raw`)."""
+        self.hull = hull
+        """The own hull: planning starts from its centre (the fix is the GPS antenna's) and
+        each step reports the hull's clearance; None plans from the fix."""
         self.memory = PlannerMemory()
         self.encounters: EncounterMemory | None = None
         self.ref_heading_enu_rad: float | None = None
@@ -93,11 +100,14 @@ class Steering:
         if ref is None or abs(wrap_pi(ref - measured)) > self.max_heading_lag_rad:
             ref = measured
             self.ref_speed_mps = min(est.speed_mps, self.planner.max_speed_mps)
-        own = OwnShip(est.x_m, est.y_m, ref, max(0.0, self.ref_speed_mps))
+        hull = self.hull
+        x_m, y_m = ((est.x_m, est.y_m) if hull is None
+                    else hull_centre(est.x_m, est.y_m, measured, hull))
+        own = OwnShip(x_m, y_m, ref, max(0.0, self.ref_speed_mps))
         picture, self.encounters = moving_obstacles(
             own, (est.vx_mps, est.vy_mps), contacts, self.moving, self.encounters)
         query = self.chart_query
-        static = self.static if query is None else query(est.x_m, est.y_m, goal, False)
+        static = self.static if query is None else query(x_m, y_m, goal, False)
         inputs = PlannerInputs(own, goal, static, moving=picture.current,
                                predicted=picture.predicted)
         cpu0 = self._meter()
@@ -105,8 +115,7 @@ class Steering:
         if out.status is Status.INSIDE_OBSTACLE and self.margin_m > 0:
             # Inside the planning margin but outside the outline itself: steer out on the
             # true outlines (their field is steep this close) rather than stop and drift.
-            raw = replace(inputs, obstacles=self.static_raw if query is None
-                          else query(est.x_m, est.y_m, goal, True))
+            raw = replace(inputs, obstacles=self._raw(x_m, y_m, goal))
             out_raw, memory_raw = plan(raw, self.planner, self.memory)
             if out_raw.status is not Status.INSIDE_OBSTACLE:
                 out, memory = out_raw, memory_raw
@@ -114,4 +123,14 @@ class Steering:
         self.memory = memory
         self.ref_heading_enu_rad = out.heading_enu_rad
         self.ref_speed_mps = out.speed_mps
-        return PlanStep(out, picture.encounters)
+        clearance = None
+        if hull is not None:
+            gaps = hull_clearances_m(own_outline(est.x_m, est.y_m, measured, hull),
+                                     self._raw(x_m, y_m, goal).polygons)
+            clearance = float(gaps.min()) if len(gaps) else float("inf")
+        return PlanStep(out, picture.encounters, clearance)
+
+    def _raw(self, x_m: float, y_m: float, goal: Goal) -> ObstacleSet:
+        """The chart's true outlines (no planning margin) in range."""
+        query = self.chart_query
+        return self.static_raw if query is None else query(x_m, y_m, goal, True)

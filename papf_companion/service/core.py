@@ -109,12 +109,15 @@ class GuidanceCore:
                                            readiness=g.engagement == "takeover")
         self.sensing = Sensing(cfg.filter, cfg.contact_tracking, self.out)
         self.moving_params = MovingParams(**cfg.contacts)
+        self.sensing.hull = cfg.hull
+        self.sensing.cpa_horizon_s = self.moving_params.horizon_s
         static = chart_obstacles(cfg)
         static_raw = chart_obstacles(cfg, margin_m=0.0)
         self.steering = Steering(cfg.planner, self.moving_params, static,
                                  static_raw, margin_m=cfg.chart.margin_m,
                                  max_heading_lag_rad=g.max_heading_lag_rad, cpu_time=cpu_time,
-                                 chart_query=self._chart_query(static, static_raw))
+                                 chart_query=self._chart_query(static, static_raw),
+                                 hull=cfg.hull)
         self.goals = GoalKeeper(static, cfg.planner.goal_clearance_m)
         self.status = ServiceStatus()
         self.setup = GoalSetup(cfg, self.out, self.sensing, self.goals, self.steering,

@@ -190,7 +190,8 @@ class GuidanceCycle:
         st.contacts = len(contacts)
         step = p.steering.step(est, goal, contacts)
         out = step.output
-        self.out.defer(now, "plan", **plan_record(out, est.x_m, est.y_m, step.encounters))
+        self.out.defer(now, "plan", **plan_record(out, est.x_m, est.y_m, step.encounters),
+                       hull_clearance_m=_metres(step.hull_clearance_m))
         st.planner_status = out.status.value
         if out.status is Status.REACHED:
             self._goal_reached(now)
@@ -283,3 +284,8 @@ class GuidanceCycle:
                      speed_mps=round(est.speed_mps, 3), pos_std_m=round(est.pos_std_m, 3),
                      position_age_s=round(est.position_age_s, 3), valid=est.valid,
                      reason=est.reason)
+
+
+def _metres(value: float | None) -> float | None:
+    """A distance for a record: cm, and None for none or infinite (JSON has no inf)."""
+    return None if value is None or value == float("inf") else round(value, 2)

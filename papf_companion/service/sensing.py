@@ -29,6 +29,7 @@ from papf_companion.estimation.samples import (
 )
 from papf_companion.geodesy import LocalFrame
 from papf_companion.guidance.outputs import Outbox
+from papf_companion.hull import HORIZON_S, Hull, contact_outline, hull_cpa, own_outline
 from papf_companion.planning.moving import MovingContact
 
 
@@ -43,6 +44,9 @@ class Sensing:
         self.tracker: ContactTracker | None = None
         self.rejected_counts: dict[str, int] = {}
         """Refused samples by `message.field` (what the `rejected` events count)."""
+        self.hull: Hull | None = None
+        """The own hull: `contact` events then also give the CPA hull to hull."""
+        self.cpa_horizon_s = HORIZON_S
 
     def start(self, frame: LocalFrame) -> None:
         """Filters for this frame, from nothing (first origin, or a vehicle reboot)."""
@@ -97,10 +101,17 @@ class Sensing:
         if track is None:
             return
         est = self.estimate(t_s)
-        cpa = tcpa = None
+        cpa = tcpa = hull_cpa_m = hull_tcpa_s = None
         if est is not None:
             cpa, tcpa = cpa_tcpa((est.x_m, est.y_m), (est.vx_mps, est.vy_mps),
                                  (track.x_m, track.y_m), (track.vx_mps, track.vy_mps))
+            if self.hull is not None:
+                hull_cpa_m, hull_tcpa_s = hull_cpa(
+                    own_outline(est.x_m, est.y_m, est.heading_enu_rad, self.hull),
+                    (est.vx_mps, est.vy_mps),
+                    contact_outline(track.x_m, track.y_m, track.heading_enu_rad,
+                                    max(track.length_m, 0.1), max(track.beam_m, 0.1)),
+                    (track.vx_mps, track.vy_mps), horizon_s=self.cpa_horizon_s)
         self.out.log(now_s, "contact", mmsi=sample.mmsi, name=track.name,
                      lat_deg=round(sample.lat_deg, 8), lon_deg=round(sample.lon_deg, 8),
                      x_m=round(track.x_m, 2), y_m=round(track.y_m, 2),
@@ -108,7 +119,9 @@ class Sensing:
                      course_deg=round(math.degrees(track.course_enu_rad), 2),
                      length_m=track.length_m, beam_m=track.beam_m,
                      cpa_m=None if cpa is None else round(cpa, 2),
-                     tcpa_s=None if tcpa is None else round(tcpa, 2))
+                     tcpa_s=None if tcpa is None else round(tcpa, 2),
+                     hull_cpa_m=None if hull_cpa_m is None else round(hull_cpa_m, 2),
+                     hull_tcpa_s=None if hull_tcpa_s is None else round(hull_tcpa_s, 2))
 
     # --- what was refused -----------------------------------------------------------------
     def _result(self, source: str, result: UpdateResult, now_s: float, **extra: Any) -> None:

@@ -16,10 +16,11 @@ import pytest
 from shapely.geometry import box
 
 from papf_companion.estimation.ownship import OwnShipEstimate
+from papf_companion.estimation.samples import AisSample
 from papf_companion.hull import Hull
 from papf_companion.planning import Goal
 from papf_companion.service.config import load_service_config
-from papf_companion.service.core import GuidanceCore
+from papf_companion.service.core import GuidanceCore, VehicleTime
 from papf_companion.service.goal_setup import CHART_EVENT_MAX_VERTICES
 
 LAT0, LON0 = 50.78, -1.2
@@ -81,3 +82,36 @@ def test_a_big_chart_is_logged_as_counts_and_bounds(tmp_path: Path) -> None:
     (s_lat, w_lon), (n_lat, e_lon) = f["bounds_ll"]
     assert s_lat < n_lat and w_lon < e_lon
     assert w_lon == pytest.approx(LON0, abs=1e-6) and s_lat < LAT0 + 1010 / 111_000 < n_lat + 1e-3
+
+
+def test_the_plan_reports_the_hull_clearance_and_plans_from_the_hull_centre(
+        tmp_path: Path) -> None:
+    wall = box(-50.0, 20.0, 50.0, 30.0)  # 20 m north of the fix
+    hull = Hull(length_m=6.0, beam_m=2.0, antenna_forward_m=-3.0)  # antenna on the stern
+    core = GuidanceCore(config(tmp_path, [wall], hull))
+    step = core.steering.step(estimate(0.0, 0.0), Goal(0.0, 500.0), [])
+    # heading north: the bow is 6 m ahead of the antenna, so 14 m from the wall
+    assert step.hull_clearance_m == pytest.approx(14.0, abs=1e-6)
+    at_centre = GuidanceCore(config(tmp_path, [wall], Hull(6.0, 2.0)))
+    centred = at_centre.steering.step(estimate(0.0, 3.0), Goal(0.0, 500.0), [])
+    assert step.output.goal_distance_m == pytest.approx(centred.output.goal_distance_m)
+    assert centred.hull_clearance_m == pytest.approx(14.0, abs=1e-6)
+
+
+def test_contact_events_give_the_cpa_hull_to_hull(tmp_path: Path) -> None:
+    core = GuidanceCore(config(tmp_path, [], Hull(length_m=4.0, beam_m=2.0)))
+    core.sensing.estimate = lambda t_s: estimate(0.0, 0.0, math.pi / 2, 0.0)  # type: ignore
+    # a 10 m x 4 m vessel 100 m east, coming west along y = 0 at 2 m/s, its bow west
+    frame = core.frame
+    assert frame is not None
+    lat, lon = frame.to_geodetic(100.0, 0.0)
+    sample = AisSample(mmsi=235000001, lat_deg=lat, lon_deg=lon, cog_enu_rad=math.pi,
+                       speed_mps=2.0, heading_enu_rad=math.pi, turn_rate_radps=0.0,
+                       length_m=10.0, beam_m=4.0, name="X", callsign="", nav_status=0,
+                       tslc_s=0.0)
+    out = core.on_contact(sample, 1.0, VehicleTime(1.0, 1.0), "NMEA")
+    rec = next(r for r in out.logs if r.kind == "contact").fields
+    assert rec["cpa_m"] == pytest.approx(0.0, abs=0.5)
+    assert rec["hull_cpa_m"] == 0.0
+    # they touch when the gap between the hulls' ends, 100 - 5 - 1 = 94 m, is closed
+    assert rec["hull_tcpa_s"] == pytest.approx(94.0 / 2.0, rel=0.02)
