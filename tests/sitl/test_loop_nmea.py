@@ -56,7 +56,8 @@ def test_traffic_known_only_from_nmea_is_avoided_and_the_voyage_is_load_independ
     assert {e["mmsi"] for e in idle.events_of("contact")} == TRAFFIC
     closed = [e for e in idle.events_of("nmea") if e.get("state") == "closed"]
     assert len(closed) == 1, idle.events_of("nmea")
-    assert closed[0]["position_reports"] > 100 and closed[0].get("bad_checksum", 0) == 0
+    assert closed[0]["position_reports"] >= 10 * len(TRAFFIC)
+    assert closed[0].get("bad_checksum", 0) == 0
     assert not [e for e in idle.events_of("rejected") if e.get("message") == "NMEA"]
     # the planner saw them: the encounters it planned around name the vessels
     planned = {str(enc.get("id")) for e in idle.events_of("plan")
