@@ -84,6 +84,14 @@ class EngagementPolicy:
         if mode == HOLD:
             self._own_hold = True
 
+    def withdraw_request(self, mode: str) -> None:
+        """A request of ours for `mode` was withdrawn before the vehicle acted on it (its
+        cause cleared): a later change to it is no longer ours, and a HOLD withdrawn is
+        not ours to take GUIDED back from."""
+        self._requested.pop(mode, None)
+        if mode == HOLD:
+            self._own_hold = False
+
     def on_mode_changed(self, old: str | None, new: str, now_s: float) -> bool:
         """Returns True when the change was the operator's (not ours)."""
         asked = self._requested.get(new)

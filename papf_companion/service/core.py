@@ -395,6 +395,7 @@ class GuidanceCore:
             self.out.log(now, "link", state="lost", reason=why)
         self.status.link_up = False
         self.steering.reset_reference()
+        self.cycler.suspend_hold(now)
 
     # --- timers ---------------------------------------------------------------------------
     def _tick(self, t: VehicleTime) -> None:

@@ -32,6 +32,7 @@ from papf_companion.service.sensing import Sensing
 from papf_companion.service.status import ServiceStatus
 from papf_companion.service.vehicle_params import VehicleParams
 
+CMD_DO_SET_MODE = 176
 BEHIND_EVENTS_LOGGED = 20
 """`behind` events logged one by one; after that every 100th (all are counted)."""
 
@@ -99,6 +100,9 @@ class GuidanceCycle:
         ask for only then)."""
         self._behind_count = 0
         self._last_estimate_log_s = -math.inf
+        self._failsafe_hold = ""
+        """Our failsafe HOLD, until the vehicle answers it: "sent", or "owed" (the link went
+        down with it unanswered: the first cycle with the link back decides)."""
 
     def rebase(self, step_s: float) -> None:
         self._last_estimate_log_s += step_s
@@ -245,15 +249,49 @@ class GuidanceCycle:
             self.out.log(now, "failsafe", state="clear")
             self.intent(now, "failsafe_clear", "failsafe cleared")
         if verdict.request_hold:
-            self.request_hold(now, verdict.cause)
+            self.request_hold(now, verdict.cause, failsafe=True)
+        elif self._failsafe_hold:
+            self._settle_failsafe_hold(now, verdict.cause, in_guided)
 
-    def request_hold(self, now: float, why: str) -> None:
+    def request_hold(self, now: float, why: str, *, failsafe: bool = False) -> None:
         p = self.p
         if p.commander.target is None or not p.link.connected:
             return
         p.engagement.note_request(HOLD, now)
         self.out.send_all(p.commander.request_hold(now, self.hold_confirm_s))
         self.out.log(now, "request", mode=HOLD, reason=why)
+        self._failsafe_hold = "sent" if failsafe else ""
+
+    def _hold_unanswered(self) -> bool:
+        w = self.p.commander.hold
+        return w is not None and not w.acked and not w.refused
+
+    def suspend_hold(self, now: float) -> None:
+        """The link went down with our failsafe HOLD unanswered: stop re-sending it into a
+        dead link (a resend that gets through after the outage would be a HOLD whose cause
+        may be gone); the first cycle with the link back withdraws it or asks again."""
+        if self._failsafe_hold == "sent" and self._hold_unanswered():
+            self.p.link.cancel_command(CMD_DO_SET_MODE)
+            self._failsafe_hold = "owed"
+            self.out.log(now, "request", mode=HOLD, state="suspended", reason="link lost")
+
+    def _settle_failsafe_hold(self, now: float, cause: str, in_guided: bool) -> None:
+        """A failsafe HOLD of ours still unanswered: withdrawn once its cause has cleared
+        (never delivered late); asked for again when the link is back and a cause remains.
+        One the vehicle acknowledged stands (under `wait` that is final)."""
+        if not self._hold_unanswered():
+            self._failsafe_hold = ""
+            return
+        p = self.p
+        if not cause:
+            p.link.cancel_command(CMD_DO_SET_MODE)
+            p.commander.hold = None
+            p.engagement.withdraw_request(HOLD)
+            self._failsafe_hold = ""
+            self.out.log(now, "request", mode=HOLD, state="withdrawn",
+                         reason="failsafe cleared")
+        elif self._failsafe_hold == "owed" and self.status.link_up and in_guided:
+            self.request_hold(now, cause, failsafe=True)
 
     def intent(self, now: float, kind: str, text: str, severity: int = 6,
                value: float | None = None) -> None:
