@@ -92,12 +92,26 @@ class EngagementPolicy:
         if mode == HOLD:
             self._own_hold = False
 
+    def on_vehicle_restart(self, now_s: float) -> None:
+        """The autopilot restarted: what we had asked of the old boot is void, and it comes
+        up disarmed by nobody's decision. Under takeover the start-up procedure runs again
+        (wait until armable, GUIDED, arm); an operator's earlier override still stands."""
+        self._requested.clear()
+        self._pending_mode_s = self._pending_arm_s = None
+        self._arm_in_flight = False
+        self._arm_next_s = -math.inf
+        self.arm_attempts = 0
+        self.gave_up = False
+        self._took_over = False
+        self._own_hold = False
+        self._ever_armed = False
+
     def on_mode_changed(self, old: str | None, new: str, now_s: float) -> bool:
         """Returns True when the change was the operator's (not ours)."""
         asked = self._requested.get(new)
         ours = asked is not None and now_s - asked <= OWN_REQUEST_WINDOW_S
-        if old is None or old == BOOTING:  # the starting state, and the end of the boot, are
-            return False                  # the vehicle's own doing, nobody's decision
+        if old is None or old == BOOTING or new == BOOTING:  # the starting state, the end of
+            return False  # the boot and a restart are the vehicle's own doing, nobody's
         if not ours:
             self._operator_override = True
             self._own_hold = False

@@ -341,6 +341,15 @@ class GuidanceCore:
             self._on_link_up(now)
         elif isinstance(event, ev.LinkLost):
             self._link_down(f"no heartbeat for {event.silence_s:.1f} s", now)
+        elif isinstance(event, ev.ModeChanged) and (event.reboot or event.new == BOOTING):
+            self.status.mode = event.new
+            log(now, "mode", old=event.old, new=event.new, by="vehicle",
+                reason="autopilot restarted")
+            self._vehicle_restarted(now)
+        elif isinstance(event, ev.ArmedChanged) and event.reboot:
+            self.status.armed = event.armed
+            log(now, "armed", armed=event.armed, by="vehicle", reason="autopilot restarted")
+            self._vehicle_restarted(now)
         elif isinstance(event, ev.ModeChanged):
             operator = self.engagement.on_mode_changed(event.old, event.new, now)
             self.status.mode = event.new
@@ -375,13 +384,25 @@ class GuidanceCore:
             log(now, "statustext", severity=event.severity, text=event.text)
             self.arming.on_statustext(event.text, now)
         elif isinstance(event, ev.VehicleRebooted):
-            log(now, "vehicle_rebooted")
+            log(now, "vehicle_rebooted", reason="its time_boot_ms went back (a new boot)")
+            self._vehicle_restarted(now)
             # Everything timed on the old boot clock is void: filters and tracks start over.
             if self.frame is not None:
                 self.sensing.start(self.frame)
             self.steering.reset()
             self.cycler.has_steered = False
             self._on_link_up(now)
+
+    def _vehicle_restarted(self, now: float) -> None:
+        """The autopilot restarted (its heartbeat, or its clock, says so): nobody's decision.
+        Our requests to the old boot are void and we have not steered the new one; under
+        takeover the start-up procedure runs again (EngagementPolicy.on_vehicle_restart)."""
+        self.engagement.on_vehicle_restart(now)
+        for command in (CMD_DO_SET_MODE, CMD_COMPONENT_ARM_DISARM):
+            self.link.cancel_command(command)
+        self.commander.hold = None
+        self.cycler.has_steered = False
+        self.steering.reset_reference()
 
     def _on_link_up(self, now: float) -> None:
         self.arming.link_up_s = now

@@ -8,7 +8,8 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from unit.service.test_guidance_core import Driver, attitude, heartbeat, position
 
-from papf_companion.service.core import VehicleTime
+from papf_companion.service.config import load_service_config
+from papf_companion.service.core import GuidanceCore, VehicleTime
 
 HOLD = mavlink.ROVER_MODE_HOLD
 
@@ -97,3 +98,98 @@ def test_a_hold_the_vehicle_acknowledged_stands(tmp_path) -> None:
     d.give(ack)
     resume(d, 5, 4.0)
     assert not [e for e in d.logs("request") if e.get("state") == "withdrawn"]
+
+
+INITIALISING = mavlink.ROVER_MODE_INITIALIZING
+
+
+def booting_heartbeat() -> Any:
+    """What ArduPilot's heartbeat says while it boots: INITIALISING, disarmed, BOOT."""
+    hb = mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+        mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, INITIALISING, mavlink.MAV_STATE_BOOT, 3)
+    hb.pack(mavlink.MAVLink(None, 1, 1))
+    return hb
+
+
+def restart(d: Driver, *, boot_mode: int) -> None:
+    """The autopilot restarts mid-run: a few booting heartbeats, then its boot mode."""
+    for _ in range(3):
+        d.t_s = round(d.t_s + 0.2, 3)
+        d.give(booting_heartbeat())
+        d.outputs.append(d.core.tick(d.time()))
+    for _ in range(10):
+        d.t_s = round(d.t_s + 0.2, 3)
+        d.give(heartbeat(boot_mode, armed=False))
+        d.outputs.append(d.core.tick(d.time()))
+
+
+def test_an_autopilot_restart_is_logged_as_the_vehicle_s_not_the_operator_s(tmp_path) -> None:
+    """Before: "GUIDED->INITIALISING by operator", and a disarm by the operator."""
+    d = Driver(tmp_path)
+    d.start()
+    d.sail()
+    assert d.core.status.engaged
+    restart(d, boot_mode=mavlink.ROVER_MODE_MANUAL)
+    modes = [e for e in d.logs("mode") if e["new"] == "INITIALISING"]
+    assert modes and modes[0]["by"] == "vehicle", d.logs("mode")
+    assert modes[0]["reason"] == "autopilot restarted"
+    disarms = [e for e in d.logs("armed") if e["armed"] is False]
+    assert disarms and all(e["by"] == "vehicle" for e in disarms), disarms
+    assert all(e["by"] != "operator" for e in d.logs("mode") + d.logs("armed"))
+    assert not d.core.engagement.operator_override
+    assert not d.core.status.engaged
+
+
+class TakeoverDriver(Driver):
+    def __init__(self, tmp_path: Any) -> None:
+        super().__init__(tmp_path)
+        cfg_path = tmp_path / "service.yaml"
+        cfg_path.write_text(cfg_path.read_text().replace("engagement: wait",
+                                                         "engagement: takeover"))
+        self.core = GuidanceCore(load_service_config(cfg_path))
+        self.core.transport_open = True
+        self.outputs = [self.core.out.take()]
+
+
+def sail_in(d: Driver, mode: int, armed: bool, n: int, north0_m: float) -> None:
+    """Telemetry with the vehicle in `mode` (nobody changes it)."""
+    t0 = d.t_s
+    for i in range(n):
+        d.t_s = round(t0 + 0.2 * (i + 1), 3)
+        d.give(heartbeat(mode, armed))
+        d.give(attitude(d.t_s))
+        d.give(position(d.t_s, north0_m))
+        d.outputs.append(d.core.tick(d.time()))
+
+
+def guided_requests(d: Driver, start: int) -> list[Any]:
+    return [m for o in d.outputs[start:] for m in o.messages
+            if m.get_type() == "COMMAND_LONG" and m.command == mavlink.MAV_CMD_DO_SET_MODE
+            and int(m.param2) == mavlink.ROVER_MODE_GUIDED]
+
+
+def test_takeover_runs_its_start_up_procedure_again_after_a_restart(tmp_path) -> None:
+    d = TakeoverDriver(tmp_path)
+    d.start()
+    d.sail()
+    assert d.core.status.engaged
+    mark = len(d.outputs)
+    restart(d, boot_mode=mavlink.ROVER_MODE_MANUAL)
+    sail_in(d, mavlink.ROVER_MODE_MANUAL, False, 10, 4.0)
+    assert guided_requests(d, mark), "takeover did not ask for GUIDED again after the restart"
+    assert not d.core.engagement.operator_override
+
+
+def test_wait_waits_for_the_operator_after_a_restart(tmp_path) -> None:
+    d = Driver(tmp_path)
+    d.start()
+    d.sail()
+    mark = len(d.outputs)
+    restart(d, boot_mode=mavlink.ROVER_MODE_MANUAL)
+    sail_in(d, mavlink.ROVER_MODE_MANUAL, False, 10, 4.0)
+    asked = [m for o in d.outputs[mark:] for m in o.messages if m.get_type() == "COMMAND_LONG"
+             and m.command in (mavlink.MAV_CMD_DO_SET_MODE,
+                               mavlink.MAV_CMD_COMPONENT_ARM_DISARM)]
+    assert not asked, asked
+    assert not d.core.status.engaged
