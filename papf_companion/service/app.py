@@ -25,6 +25,7 @@ from papf_companion.mavlink.tlog import TlogWriter
 from papf_companion.mavlink.transport import LinkClosed, Transport, connect_with_retry
 from papf_companion.mavlink.urls import parse_url
 from papf_companion.mavlink.vehicle import VehicleLink
+from papf_companion.service.baddata import BadDataReport, BadDataSummary, flatten
 from papf_companion.service.clock import VehicleClock
 from papf_companion.service.config import ServiceConfig
 from papf_companion.service.core import EXIT_LINGER_S, GuidanceCore, VehicleTime
@@ -34,6 +35,8 @@ from papf_companion.service.status import ServiceStatus
 
 __all__ = ["EXIT_LINGER_S", "CompanionService", "ServiceStatus"]
 
+BAD_DATA_PERIOD_S = 60.0
+"""Vehicle seconds between `bad_data` reports (only when something grew; always at exit)."""
 LOCKSTEP_MISSING_S = 2.0
 """Lockstep: vehicle seconds of telemetry without a TIMESYNC request before the service says
 the vehicle is not in lockstep and runs its timers on the telemetry instead."""
@@ -72,6 +75,7 @@ class CompanionService:
         self._batching = False
         self._connect_errors = 0
         self._cpu_start_s = time.process_time()
+        self.bad_data = BadDataReport(BAD_DATA_PERIOD_S)
         self.core = GuidanceCore(cfg, exit_when_done=exit_when_done, shadow=shadow,
                                  cpu_time=time.process_time)
         self._apply(self.core.out.take())
@@ -320,7 +324,25 @@ class CompanionService:
 
     def tick(self) -> None:
         """Timer work (heartbeat, command retries, link timeout, cycles when data stops)."""
-        self._apply(self.core.tick(self._time()))
+        t = self._time()
+        self._apply(self.core.tick(t))
+        report = self.bad_data.due(t.now_s, self.bad_data_counts())
+        if report is not None:
+            self._log_bad_data(report)
+
+    def bad_data_counts(self) -> dict[str, int]:
+        """Every bad-data counter, shell's and core's, as `group.name` -> count."""
+        core = self.core
+        judge = self.clock.judge
+        f = core.sensing.filter
+        return flatten(codec=self.codec.counters, link=core.link.counters,
+                       rejected=core.sensing.rejected_counts,
+                       time={"ahead": judge.rejected_ahead, "behind": judge.rejected_behind},
+                       filter={"rejected_times": f.rejected_times if f is not None else 0})
+
+    def _log_bad_data(self, report: BadDataSummary) -> None:
+        self.events.write(report.t_s, "bad_data", totals=report.totals,
+                          since_last=report.since_last, final=report.final)
 
     def on_contact(self, sample: AisSample, source: str, sample_t_s: float | None = None
                    ) -> None:
@@ -355,6 +377,10 @@ class CompanionService:
             await asyncio.sleep(0.005 if lockstep else 0.02)
             if not lockstep:
                 self._apply(core.tick_link(self.now_s()))  # the timer stops with a stop
+        final = self.bad_data.final(self.now_s(), self.bad_data_counts())
+        self._log_bad_data(final)  # before the closing keepup and stop records
+        if final.totals:
+            print(f"papf-companion: {final.line()}", file=sys.stderr, flush=True)
         self._apply(core.summary(self.now_s(), time.process_time() - self._cpu_start_s))
 
     def close_logs(self) -> None:
