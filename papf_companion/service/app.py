@@ -14,12 +14,14 @@ import asyncio
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from papf_companion.estimation.samples import AisSample
 from papf_companion.guidance.outputs import Intent, Outputs
 from papf_companion.mavlink import messages as mm
+from papf_companion.mavlink.boottime import REJECTED
 from papf_companion.mavlink.codec import MavCodec
 from papf_companion.mavlink.tlog import TlogWriter
 from papf_companion.mavlink.transport import LinkClosed, Transport, connect_with_retry
@@ -263,13 +265,18 @@ class CompanionService:
                 self._timesync(msg)
             return
         known = from_vehicle and link.target_system is not None
+        t = None
         if boot_ms is not None and known:
             step = self.clock.observe(int(boot_ms), self.wall())  # VehicleLink reports reboots
             if step:
                 core.rebase(step)
             if self.cfg.clock.lockstep:
                 self._lockstep_fallback(self.now_s())
-        self._apply(core.on_message(msg, self._time()))
+            verdict = self.clock.last_verdict
+            if verdict is not None:
+                t = replace(self._time(), sample_s=verdict.vehicle_s,
+                            sample_rejected=verdict.kind == REJECTED)
+        self._apply(core.on_message(msg, t if t is not None else self._time()))
         if not self._batching:
             self._run_due_cycle()
 

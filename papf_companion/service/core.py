@@ -282,6 +282,8 @@ class GuidanceCore:
         if not from_vehicle or link.target_system is None:
             return
         self.setup.on_message(msg, now)
+        if t.sample_rejected:
+            return  # stamped far off the vehicle's clock (counted by the clock's judge)
         s = self.sensing
         if kind == "GLOBAL_POSITION_INT":
             self._position_lag_s = t.lag_s
@@ -317,6 +319,8 @@ class GuidanceCore:
     def _sample_time(msg: Any, t: VehicleTime) -> float:
         """When a sample was measured, on the vehicle's clock: its own time_boot_ms, else the
         newest vehicle time seen (never the extrapolated clock: a backlog must age)."""
+        if t.sample_s is not None:
+            return t.sample_s  # as the clock judged it: unwrapped past 49.7 days
         boot_ms = getattr(msg, "time_boot_ms", None)
         if boot_ms is not None:
             return int(boot_ms) / 1000.0

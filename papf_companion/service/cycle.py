@@ -49,6 +49,10 @@ class VehicleTime:
     now_s: float
     newest_s: float | None = None
     lag_s: float = 0.0
+    sample_s: float | None = None
+    """The message's own time as the clock judged it (unwrapped), if it carried one."""
+    sample_rejected: bool = False
+    """The message's own time is off the vehicle's stream: its samples are not used."""
 
 
 @dataclass(frozen=True, slots=True)

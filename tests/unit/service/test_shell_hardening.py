@@ -71,3 +71,53 @@ def test_bad_data_totals_are_logged_each_period_and_at_exit(tmp_path, capsys) ->
     assert grown.get("link.other_source") == 1, grown
     assert reports[-1]["totals"] == reports[0]["totals"]
     assert "bad data, totals:" in capsys.readouterr().err
+
+
+LAT0, LON0 = 47.0, 8.0
+WRAP_MS = 2**32
+
+
+def _position(boot_ms: int, north_m: float) -> bytes:
+    return _frame(mavlink.MAVLink_global_position_int_message(
+        boot_ms % WRAP_MS, int((LAT0 + north_m / 111_200.0) * 1e7), int(LON0 * 1e7), 0, 0,
+        100, 0, 0, 0))
+
+
+def _heartbeat() -> bytes:
+    return _frame(mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+        mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 15, mavlink.MAV_STATE_ACTIVE, 3))
+
+
+def _sail(svc: CompanionService, wall: Wall, start_ms: int, n: int,
+          odd: dict[int, int] | None = None) -> None:
+    """n positions 0.2 s apart going north at 1 m/s; `odd` re-stamps some (index -> ms)."""
+    for i in range(n):
+        wall.t_s += 0.2
+        stamp = (odd or {}).get(i, start_ms + 200 * i)
+        svc.on_bytes(_heartbeat() + _position(stamp, 0.2 * i))
+
+
+def test_a_position_stamped_far_ahead_is_skipped_before_the_filter(tmp_path) -> None:
+    """Before: the sample reached the filter, which had to refuse it on its own."""
+    wall = Wall()
+    svc = _service(tmp_path, wall)
+    _sail(svc, wall, 10_000, 30, odd={15: 10_000 + 200 * 15 + 2**31})
+    f = svc.core.sensing.filter
+    assert f is not None
+    assert svc.clock.judge.rejected_ahead == 1
+    assert f.rejected_times == 0, "the off-stream sample reached the filter"
+    assert svc.bad_data_counts()["time.ahead"] == 1
+
+
+def test_positions_after_the_boot_clock_wraps_keep_the_estimate_moving(tmp_path) -> None:
+    """time_boot_ms is a uint32: after 49.7 days it wraps to 0; the sample time is the
+    clock's unwrapped one, and the estimate follows the positions across the wrap."""
+    wall = Wall()
+    svc = _service(tmp_path, wall)
+    _sail(svc, wall, WRAP_MS - 3_000, 40)  # crosses the wrap 15 reports in
+    f = svc.core.sensing.filter
+    assert f is not None and f.rejected_times == 0
+    est = svc.core.sensing.estimate(svc.now_s())
+    assert est is not None and est.position_age_s < 0.5, est
+    assert abs(est.y_m - 0.2 * 39) < 1.0, est
