@@ -67,8 +67,12 @@ class CompanionService:
                                   silence_grace_s=cfg.clock.silence_grace_s)
         log_dir = log_dir if log_dir is not None else cfg.logs.dir
         self.log_dir = log_dir
-        self.tlog = TlogWriter(log_dir / "companion.tlog") if (log_dir and cfg.logs.tlog) else None
-        self.events = EventLog(log_dir / "events.jsonl" if (log_dir and cfg.logs.events) else None)
+        logs = cfg.logs
+        self.tlog = (TlogWriter(log_dir / "companion.tlog", max_bytes=logs.max_bytes,
+                                keep=logs.keep) if (log_dir and logs.tlog) else None)
+        self.events = EventLog(log_dir / "events.jsonl" if (log_dir and logs.events) else None,
+                               max_bytes=logs.max_bytes, keep=logs.keep,
+                               min_interval_s={"plan": logs.plan_every_s})
         self.done = asyncio.Event()
         """Set when the core decides to leave (the goals are done, `finish`)."""
         self._transport: Transport | None = None

@@ -121,3 +121,27 @@ def test_positions_after_the_boot_clock_wraps_keep_the_estimate_moving(tmp_path)
     est = svc.core.sensing.estimate(svc.now_s())
     assert est is not None and est.position_age_s < 0.5, est
     assert abs(est.y_m - 0.2 * 39) < 1.0, est
+
+
+def test_the_logs_section_sets_the_budget_the_keep_and_the_plan_rate(tmp_path) -> None:
+    cfg = tmp_path / "service.yaml"
+    cfg.write_text("""
+connection: {url: "tcp:127.0.0.1:9"}
+origin: {lat_deg: 47.0, lon_deg: 8.0}
+goals: {waypoints: [{x_m: 0.0, y_m: 500.0}]}
+logs: {max_mb: 2, keep: 1, plan_every_s: 1.0}
+""")
+    for run in range(3):  # three starts: only `keep` earlier files stay
+        svc = CompanionService(load_service_config(cfg), log_dir=tmp_path)
+        for i in range(10):  # a plan per 0.2 s: one a second is written
+            svc.events.write(0.2 * i, "plan", run=run)
+        svc.close_logs()
+    assert svc.tlog is not None
+    assert svc.tlog.max_bytes == svc.events.max_bytes == 2 * 1024 * 1024
+    assert sorted(p.name for p in tmp_path.glob("events.jsonl*")) == [
+        "events.jsonl", "events.jsonl.1"]
+    assert sorted(p.name for p in tmp_path.glob("companion.tlog*")) == [
+        "companion.tlog", "companion.tlog.1"]
+    plans = _events(tmp_path, "plan")
+    assert [e["t_s"] for e in plans] == [0.0, 1.0], plans
+    assert svc.events.thinned == {"plan": 8}
