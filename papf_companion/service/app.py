@@ -24,7 +24,13 @@ from papf_companion.mavlink import messages as mm
 from papf_companion.mavlink.boottime import REJECTED
 from papf_companion.mavlink.codec import MavCodec
 from papf_companion.mavlink.tlog import TlogWriter
-from papf_companion.mavlink.transport import LinkClosed, Transport, connect_with_retry
+from papf_companion.mavlink.transport import (
+    LinkClosed,
+    ReconnectBackoff,
+    RepeatLog,
+    Transport,
+    connect_with_retry,
+)
 from papf_companion.mavlink.urls import parse_url
 from papf_companion.mavlink.vehicle import VehicleLink
 from papf_companion.service.baddata import BadDataReport, BadDataSummary, flatten
@@ -80,6 +86,9 @@ class CompanionService:
         self._lockstep_warned = False
         self._batching = False
         self._connect_errors = 0
+        self._backoff = ReconnectBackoff()
+        """One for the whole run: it judges the session between two connects."""
+        self._repeats = RepeatLog()
         self._cpu_start_s = time.process_time()
         self.bad_data = BadDataReport(BAD_DATA_PERIOD_S)
         self.core = GuidanceCore(cfg, exit_when_done=exit_when_done, shadow=shadow,
@@ -181,12 +190,16 @@ class CompanionService:
     async def io_loop(self, stop: asyncio.Event) -> None:
         while not stop.is_set():
             transport = await connect_with_retry(self.endpoint, stop,
-                                                 on_error=self._connect_error)
+                                                 on_error=self._connect_error,
+                                                 backoff=self._backoff,
+                                                 on_short_session=self._short_session)
             if transport is None:
                 return
             self.transport = transport
             self._connect_errors = 0
-            self._event("transport", state="open", peer=transport.peer)
+            opened_s = time.monotonic()
+            if (n := self._repeats.note("open")) is not None:
+                self._event("transport", state="open", peer=transport.peer, count=n)
             if self.cfg.clock.lockstep:
                 # join the simulator's lockstep: a TIMESYNC request (see docs/sitl_boat.md)
                 self.send(mm.timesync(0, round(self.now_s() * 1e9)))
@@ -195,11 +208,29 @@ class CompanionService:
                     data = await transport.recv()
                     self.on_bytes(data)
             except LinkClosed as exc:
-                self._event("transport", state="closed", reason=str(exc) or "peer closed")
+                self._transport_closed(str(exc) or "peer closed",
+                                       time.monotonic() - opened_s)
             finally:
                 self.transport = None
                 await transport.close()
             self._apply(self.core.transport_closed(self.now_s()))
+
+    def _transport_closed(self, reason: str, session_s: float) -> None:
+        """A session that lasted is said in full (with the short ones not yet said before
+        it); a run of short ones (a peer that accepts and hangs up) makes one line now and
+        then with a count, not two per reconnect."""
+        if session_s >= self._backoff.stable_s:
+            unsaid = self._repeats.flush("open") + self._repeats.flush("closed")
+            self._event("transport", state="closed", reason=reason,
+                        session_s=round(session_s, 3), unreported=unsaid)
+        elif (n := self._repeats.note("closed")) is not None:
+            self._event("transport", state="closed", reason=reason,
+                        session_s=round(session_s, 3), count=n)
+
+    def _short_session(self, count: int, wait_s: float) -> None:
+        if (n := self._repeats.note("short_session")) is not None:
+            self._event("transport", state="backoff", short_sessions=count,
+                        wait_s=round(wait_s, 3), count=n)
 
     def _connect_error(self, exc: BaseException) -> None:
         """Say why the link does not open (first time, then now and then), and keep trying."""

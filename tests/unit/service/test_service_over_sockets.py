@@ -115,3 +115,15 @@ def test_the_proxy_drops_duplicates_delays_and_blacks_out(tmp_path: Path) -> Non
         burst(2)
         assert wait_count(17) == 17
         m.close()
+
+
+def test_a_run_of_short_sessions_is_logged_as_a_few_lines_with_a_count(tmp_path: Path) -> None:
+    """Before: an `open` and a `closed` event for every reconnect."""
+    with FakeAutopilot() as fake, FaultProxy(fake.port) as proxy:
+        proxy.accept_then_close = True
+        svc = _service(tmp_path, proxy.port)
+        _run_for(svc, 2.5)
+    assert proxy.stats.connections >= 4, proxy.stats.connections
+    # the first open, the first close, the first back-off: then quiet until a 100th repeat
+    assert svc.events.counts.get("transport", 0) <= 3, svc.events.counts
+    assert svc._repeats.counts["open"] == proxy.stats.connections
