@@ -29,6 +29,7 @@ from papf_companion.estimation.decode import (
     decode_global_position,
     decode_gps_quality,
     decode_gps_raw,
+    decode_home_position,
     decode_vfr_hud,
 )
 from papf_companion.estimation.samples import AisSample, PositionSample, Rejected
@@ -312,8 +313,11 @@ class GuidanceCore:
             else:
                 s.contact(ais, self._sample_time(msg, t), kind, now)
         elif kind == "HOME_POSITION":
-            self.setup.origin_from(msg.latitude / 1e7, msg.longitude / 1e7, "HOME_POSITION",
-                                   now)
+            home = decode_home_position(msg)
+            if isinstance(home, Rejected):
+                s.reject(kind, home, now)
+            else:
+                self.setup.origin_from(*home, "HOME_POSITION", now)
 
     @staticmethod
     def _sample_time(msg: Any, t: VehicleTime) -> float:

@@ -41,8 +41,11 @@ class VehicleParams:
             return float(value)
         if not self._wp_speed_warned:
             self._wp_speed_warned = True
-            self.out.log(now_s, "warning", text=f"WP_SPEED is {value!r}: thrust cannot be "
-                         "scaled; set WP_SPEED > 0 on the autopilot (not steering)")
+            problem = self.link.param_problems.get("WP_SPEED")
+            self.out.log(now_s, "warning", text=(
+                f"WP_SPEED: {problem} (not steering)" if problem else
+                f"WP_SPEED is {value!r}: thrust cannot be scaled; set WP_SPEED > 0 on the "
+                "autopilot (not steering)"))
         return None
 
     def guid_timeout_s(self) -> float:

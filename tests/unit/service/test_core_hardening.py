@@ -6,7 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
-from unit.service.test_guidance_core import Driver, attitude, heartbeat, position
+from unit.service.test_guidance_core import Driver, attitude, heartbeat, param, position
 
 from papf_companion.service.config import load_service_config
 from papf_companion.service.core import GuidanceCore, VehicleTime
@@ -193,3 +193,26 @@ def test_wait_waits_for_the_operator_after_a_restart(tmp_path) -> None:
                                mavlink.MAV_CMD_COMPONENT_ARM_DISARM)]
     assert not asked, asked
     assert not d.core.status.engaged
+
+
+def test_an_implausible_wp_speed_is_explained_in_the_warning(tmp_path) -> None:
+    d = Driver(tmp_path)
+    d.give(heartbeat())
+    d.give(param("WP_SPEED", 1e30))
+    d.give(param("GUID_TIMEOUT", 3.0))
+    d.sail()
+    assert not d.sent("SET_ATTITUDE_TARGET")
+    texts = [e["text"] for e in d.logs("warning") if "WP_SPEED" in e["text"]]
+    assert texts and "plausible" in texts[0], texts
+
+
+def test_a_home_position_off_the_globe_is_rejected_naming_the_field(tmp_path) -> None:
+    d = Driver(tmp_path)
+    d.start()
+    home = mavlink.MAVLink_home_position_message(0, 0, 0, 0.0, 0.0, 0.0, [1.0, 0, 0, 0],
+                                                 0.0, 0.0, 0.0)
+    home.pack(mavlink.MAVLink(None, 1, 1))
+    d.give(home)
+    rejected = [e for e in d.logs("rejected") if e["message"] == "HOME_POSITION"]
+    assert rejected and rejected[0]["field"] == "latitude", d.logs("rejected")
+    assert d.core.sensing.rejected_counts == {"HOME_POSITION.latitude": 1}
