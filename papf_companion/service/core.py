@@ -44,6 +44,7 @@ from papf_companion.guidance.steering import Steering
 from papf_companion.mavlink import events as ev
 from papf_companion.mavlink import messages as mm
 from papf_companion.mavlink.mission import MissionDownload
+from papf_companion.mavlink.override import Override, OverrideDetector
 from papf_companion.mavlink.vehicle import VehicleLink
 from papf_companion.planning.moving import MovingParams
 from papf_companion.service.config import ServiceConfig, chart_obstacles
@@ -121,6 +122,9 @@ class GuidanceCore:
             self.out, self.status, at_last_goal_hold=g.at_last_goal == "hold",
             estimate_every_s=cfg.logs.estimate_every_s, hold_confirm_s=self.hold_confirm_s(),
             on_finished=self._finished)
+        self.override = OverrideDetector()
+        """Is the vehicle following our targets or someone else's (its own reports)?"""
+        self.cycler.on_target = self.override.target_sent
         self.transport_open = False
         """Set by the shell: whether a transport carries what we send."""
         self.cycle_due = False
@@ -306,6 +310,13 @@ class GuidanceCore:
                 s.reject(kind, sample, now)
             else:
                 s.heading(sample, self._sample_time(msg, t), kind, now)
+                if kind == "ATTITUDE":
+                    self._overridden(self.override.update_heading(sample.heading_enu_rad, now),
+                                     now)
+        elif kind == "POSITION_TARGET_GLOBAL_INT":
+            self._overridden(self.override.update_position_target(now), now)
+        elif kind == "NAV_CONTROLLER_OUTPUT":
+            self._overridden(self.override.update_nav_bearing(float(msg.nav_bearing), now), now)
         elif kind == "AIS_VESSEL":
             ais = decode_ais_vessel(msg)
             if isinstance(ais, Rejected):
@@ -318,6 +329,18 @@ class GuidanceCore:
                 s.reject(kind, home, now)
             else:
                 self.setup.origin_from(*home, "HOME_POSITION", now)
+
+    def _overridden(self, found: Override | None, now: float) -> None:
+        """The vehicle follows someone else's targets (or ours again): log, say, tell."""
+        if found is None:
+            return
+        self.out.log(now, "override", active=found.active, reason=found.reason,
+                     since_s=round(found.since_s, 3), count=self.override.count)
+        if found.active:
+            self.out.notice(f"warning: overridden: {found.reason}")
+            self.cycler.intent(now, "override", f"overridden: {found.reason}", severity=4)
+        else:
+            self.cycler.intent(now, "override_clear", found.reason)
 
     @staticmethod
     def _sample_time(msg: Any, t: VehicleTime) -> float:

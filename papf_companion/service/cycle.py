@@ -99,6 +99,8 @@ class GuidanceCycle:
         """Called at the vehicle time the last goal is reached (the core leaves if asked)."""
         self.cause_checks: list[CauseCheck] = []
         """Extra failsafe causes, asked in order after the built-in input checks."""
+        self.on_target: Callable[[float, float], None] | None = None
+        """Told (heading_enu_rad, now_s) of each target sent (the override detector)."""
         self.has_steered = False
         """We have commanded this vehicle since the operator last took it (HOLD is ours to
         ask for only then)."""
@@ -212,6 +214,8 @@ class GuidanceCycle:
         st.engaged = True
         self.has_steered = True
         self.out.send_all(p.commander.steer(out.heading_enu_rad, out.speed_mps, wp_speed, now))
+        if self.on_target is not None and not p.commander.shadow:
+            self.on_target(out.heading_enu_rad, now)
         self._behind(p.keepup.target_sent(now), now)
 
     def _goal_reached(self, now: float) -> None:

@@ -21,6 +21,9 @@ MSG_AIS_VESSEL = 301
 MSG_HOME_POSITION = 242
 MSG_SYS_STATUS = 1
 MSG_EKF_STATUS_REPORT = 193
+MSG_NAV_CONTROLLER_OUTPUT = 62
+MSG_POSITION_TARGET_GLOBAL_INT = 87
+OVERRIDE_EVIDENCE_RATE_HZ = 2.0
 CMD_REQUEST_MESSAGE = 512
 # REQUEST_DATA_STREAM fallback: the stream group (MAV_DATA_STREAM_*) carrying each message.
 # AIS_VESSEL has no standard group (ArduPilot sends it in its ADSB group): no fallback.
@@ -54,6 +57,9 @@ class TelemetryRequests:
                   (MSG_VFR_HUD, t.vfr_hud_rate_hz), (MSG_GPS_RAW_INT, t.gps_raw_rate_hz)]
         if t.ais:
             wanted.append((MSG_AIS_VESSEL, t.ais_rate_hz))
+        # what the vehicle navigates on: evidence of someone else's targets (override)
+        wanted += [(MSG_NAV_CONTROLLER_OUTPUT, OVERRIDE_EVIDENCE_RATE_HZ),
+                   (MSG_POSITION_TARGET_GLOBAL_INT, OVERRIDE_EVIDENCE_RATE_HZ)]
         if self.readiness:
             # SYS_STATUS shares GPS_RAW_INT's stream group
             wanted += [(MSG_SYS_STATUS, t.gps_raw_rate_hz),

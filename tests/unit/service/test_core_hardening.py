@@ -216,3 +216,49 @@ def test_a_home_position_off_the_globe_is_rejected_naming_the_field(tmp_path) ->
     rejected = [e for e in d.logs("rejected") if e["message"] == "HOME_POSITION"]
     assert rejected and rejected[0]["field"] == "latitude", d.logs("rejected")
     assert d.core.sensing.rejected_counts == {"HOME_POSITION.latitude": 1}
+
+
+def test_a_nav_bearing_while_we_send_heading_targets_is_an_override(tmp_path) -> None:
+    """ArduRover's nav_bearing is 0 under guided heading control: a bearing means it
+    navigates to a point someone else sent. Logged, said on the console, told as intent."""
+    d = Driver(tmp_path)
+    d.start()
+    d.sail()
+    assert d.core.status.engaged
+    nav = mavlink.MAVLink_nav_controller_output_message(0.0, 0.0, 165, 165, 0, 0.0, 0.0, 0.0)
+    nav.pack(mavlink.MAVLink(None, 1, 1))
+    d.give(nav)
+    d.give(nav)
+    found = [e for e in d.logs("override") if e["active"]]
+    assert len(found) == 1, d.logs("override")  # once, not per report
+    assert "bearing 165" in found[0]["reason"]
+    assert any("overridden" in n for o in d.outputs for n in o.notices)
+    intents = [i for o in d.outputs for i in o.intents if i.kind == "override"]
+    assert intents and intents[0].severity == 4
+    d.sail()  # the heading is on our targets again: cleared
+    assert [e for e in d.logs("override") if not e["active"]]
+
+
+def test_a_position_target_the_service_never_sent_is_an_override(tmp_path) -> None:
+    d = Driver(tmp_path)
+    d.start()
+    d.sail()
+    pt = mavlink.MAVLink_position_target_global_int_message(
+        int(d.t_s * 1000), mavlink.MAV_FRAME_GLOBAL_INT, 0, 0, 0, 0.0, 0, 0, 0, 0, 0, 0,
+        0.0, 0.0)
+    pt.pack(mavlink.MAVLink(None, 1, 1))
+    d.give(pt)
+    assert [e for e in d.logs("override") if e["active"]], d.logs("override")
+
+
+def test_streams_for_override_evidence_are_requested_at_link_up(tmp_path) -> None:
+    d = Driver(tmp_path)
+    d.start()
+    for _ in range(12):  # the requests go one at a time, each after the last one's answer
+        for m in list(d.core.link.pending_commands):
+            ack = mavlink.MAVLink_command_ack_message(m, mavlink.MAV_RESULT_ACCEPTED)
+            ack.pack(mavlink.MAVLink(None, 1, 1))
+            d.give(ack)
+    asked = {int(m.param1) for m in d.sent("COMMAND_LONG")
+             if m.command == mavlink.MAV_CMD_SET_MESSAGE_INTERVAL}
+    assert {62, 87} <= asked, asked
