@@ -6,9 +6,11 @@ the vehicle's own tlog of what it received).
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import pytest
+from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from sitl.test_loop_operations import (
     COMPANION,
@@ -19,14 +21,17 @@ from sitl.test_loop_operations import (
     ground_station,
     hand_over,
     run_with_relay,
+    under_way,
     who,
     with_vehicle_time,
 )
-from support.loop import LoopResult, tlog_messages
+from support.loop import LoopResult, tlog_messages, vehicle_time_s
+from support.mavclient import wait_for
 from support.processes import SitlProcess
 
 pytestmark = pytest.mark.sitl
 
+POSITION_ONLY = 0b110111111000  # POSITION_TARGET_TYPEMASK: ignore velocity, accel, yaw
 BLACKOUT_START_S, BLACKOUT_END_S = 40.0, 44.5  # vehicle time: a 4.5 s outage
 
 
@@ -75,3 +80,37 @@ def test_a_short_blackout_under_wait_does_not_end_the_mission(tmp_path) -> None:
                         if BLACKOUT_START_S <= e["t_s"] < finished[0]]
     assert all(e["new"] != "HOLD" for e in modes), modes
     assert_voyage(result, ISLET)
+
+
+def test_a_stranger_s_position_targets_while_the_service_steers_are_an_override(
+        tmp_path) -> None:
+    """A second client (system 77) sends its own guided position targets: the vehicle
+    reports navigating to a point the service never sent; the service says so."""
+    relay = FaultyRelay("none", 0.0, 0.0)
+
+    def stranger(sitl: SitlProcess, service: Any) -> dict[str, Any]:
+        relay.wait_for_service(service)
+        watch = ground_station(sitl.port, lockstep=False)
+        m = mavutil.mavlink_connection(f"tcp:127.0.0.1:{sitl.port}", source_system=77,
+                                       source_component=190, autoreconnect=False)
+        try:
+            under_way(watch)
+            pos = wait_for(watch, lambda p: True, "GLOBAL_POSITION_INT", 30.0)
+            t_start = vehicle_time_s(watch)
+            end = time.monotonic() + 3.0
+            while time.monotonic() < end:
+                m.mav.set_position_target_global_int_send(
+                    0, 1, 1, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, POSITION_ONLY,
+                    pos.lat + 20_000, pos.lon, 0.0, 0, 0, 0, 0, 0, 0, 0, 0)
+                time.sleep(0.01)
+            return {"start_s": t_start}
+        finally:
+            m.close()
+            watch.close()
+
+    result = run_with_relay(tmp_path, relay, during=stranger)
+    assert result.service_rc == 0, result.service_stderr
+    found = [e for e in result.events_of("override") if e.get("active")]
+    assert found, result.events_of("override")
+    assert found[0]["t_s"] >= result.extra["start_s"] - 1.0, (found, result.extra)
+    assert "overridden" in result.service_stderr
