@@ -84,12 +84,34 @@ class EngagementPolicy:
         if mode == HOLD:
             self._own_hold = True
 
+    def withdraw_request(self, mode: str) -> None:
+        """A request of ours for `mode` was withdrawn before the vehicle acted on it (its
+        cause cleared): a later change to it is no longer ours, and a HOLD withdrawn is
+        not ours to take GUIDED back from."""
+        self._requested.pop(mode, None)
+        if mode == HOLD:
+            self._own_hold = False
+
+    def on_vehicle_restart(self, now_s: float) -> None:
+        """The autopilot restarted: what we had asked of the old boot is void, and it comes
+        up disarmed by nobody's decision. Under takeover the start-up procedure runs again
+        (wait until armable, GUIDED, arm); an operator's earlier override still stands."""
+        self._requested.clear()
+        self._pending_mode_s = self._pending_arm_s = None
+        self._arm_in_flight = False
+        self._arm_next_s = -math.inf
+        self.arm_attempts = 0
+        self.gave_up = False
+        self._took_over = False
+        self._own_hold = False
+        self._ever_armed = False
+
     def on_mode_changed(self, old: str | None, new: str, now_s: float) -> bool:
         """Returns True when the change was the operator's (not ours)."""
         asked = self._requested.get(new)
         ours = asked is not None and now_s - asked <= OWN_REQUEST_WINDOW_S
-        if old is None or old == BOOTING:  # the starting state, and the end of the boot, are
-            return False                  # the vehicle's own doing, nobody's decision
+        if old is None or old == BOOTING or new == BOOTING:  # the starting state, the end of
+            return False  # the boot and a restart are the vehicle's own doing, nobody's
         if not ours:
             self._operator_override = True
             self._own_hold = False

@@ -131,8 +131,17 @@ class MissionChanged:
     goals: int | None = None
 
 
+@dataclass(frozen=True, slots=True)
+class Overridden:
+    """The vehicle follows someone else's targets, not ours (mavlink/override.py); ``active``
+    False when that has ended."""
+
+    reason: str
+    active: bool = True
+
+
 IntentEvent = (Engaged | Yielded | AvoidStart | SideChange | AvoidEnd | FailsafeEnter
-               | FailsafeClear | GoalReached | Behind | Stopping | MissionChanged)
+               | FailsafeClear | GoalReached | Behind | Stopping | MissionChanged | Overridden)
 
 
 def fit(text: str) -> str:
@@ -182,6 +191,9 @@ def describe(event: IntentEvent) -> StatusLine:
             return StatusLine(WARNING, fit(f"Behind: {reason}"))
         case Stopping(reason):
             return StatusLine(NOTICE, fit(f"Stopping: {reason}"))
+        case Overridden(reason, active):
+            return StatusLine(WARNING if active else INFO,
+                              fit(f"Overridden: {reason}" if active else "Override ended"))
         case MissionChanged(goals):
             text = "Mission changed: reloading" if goals is None else \
                 f"Mission reloaded: {goals} goal{'s' if goals != 1 else ''}"

@@ -14,18 +14,27 @@ import asyncio
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from papf_companion.estimation.samples import AisSample, Rejected
 from papf_companion.guidance.outputs import Intent, Outputs
 from papf_companion.mavlink import messages as mm
+from papf_companion.mavlink.boottime import REJECTED
 from papf_companion.mavlink.codec import MavCodec
 from papf_companion.mavlink.tlog import TlogWriter
-from papf_companion.mavlink.transport import LinkClosed, Transport, connect_with_retry
+from papf_companion.mavlink.transport import (
+    LinkClosed,
+    ReconnectBackoff,
+    RepeatLog,
+    Transport,
+    connect_with_retry,
+)
 from papf_companion.mavlink.urls import parse_url
 from papf_companion.mavlink.vehicle import VehicleLink
 from papf_companion.nmea.reader import NmeaAisReader, NmeaSourceError
+from papf_companion.service.baddata import BadDataReport, BadDataSummary, flatten
 from papf_companion.service.clock import VehicleClock
 from papf_companion.service.config import ServiceConfig
 from papf_companion.service.core import EXIT_LINGER_S, GuidanceCore, VehicleTime
@@ -35,6 +44,8 @@ from papf_companion.service.status import ServiceStatus
 
 __all__ = ["EXIT_LINGER_S", "CompanionService", "NmeaSourceError", "ServiceStatus"]
 
+BAD_DATA_PERIOD_S = 60.0
+"""Vehicle seconds between `bad_data` reports (only when something grew; always at exit)."""
 LOCKSTEP_MISSING_S = 2.0
 """Lockstep: vehicle seconds of telemetry without a TIMESYNC request before the service says
 the vehicle is not in lockstep and runs its timers on the telemetry instead."""
@@ -67,8 +78,12 @@ class CompanionService:
                                   silence_grace_s=cfg.clock.silence_grace_s)
         log_dir = log_dir if log_dir is not None else cfg.logs.dir
         self.log_dir = log_dir
-        self.tlog = TlogWriter(log_dir / "companion.tlog") if (log_dir and cfg.logs.tlog) else None
-        self.events = EventLog(log_dir / "events.jsonl" if (log_dir and cfg.logs.events) else None)
+        logs = cfg.logs
+        self.tlog = (TlogWriter(log_dir / "companion.tlog", max_bytes=logs.max_bytes,
+                                keep=logs.keep) if (log_dir and logs.tlog) else None)
+        self.events = EventLog(log_dir / "events.jsonl" if (log_dir and logs.events) else None,
+                               max_bytes=logs.max_bytes, keep=logs.keep,
+                               min_interval_s={"plan": logs.plan_every_s})
         self.done = asyncio.Event()
         """Set when the core decides to leave (the goals are done, `finish`)."""
         self._transport: Transport | None = None
@@ -76,10 +91,14 @@ class CompanionService:
         self._lockstep_warned = False
         self._batching = False
         self._connect_errors = 0
+        self._backoff = ReconnectBackoff()
+        """One for the whole run: it judges the session between two connects."""
+        self._repeats = RepeatLog()
         self._cpu_start_s = time.process_time()
         shadow = shadow or cfg.guidance.mode == "shadow"
         self.nmea: NmeaAisReader | None = None
         """The NMEA AIS feed (`contacts.nmea`), open while `run` runs."""
+        self.bad_data = BadDataReport(BAD_DATA_PERIOD_S)
         self.core = GuidanceCore(cfg, exit_when_done=exit_when_done, shadow=shadow,
                                  cpu_time=time.process_time)
         self._apply(self.core.out.take())
@@ -184,12 +203,16 @@ class CompanionService:
     async def io_loop(self, stop: asyncio.Event) -> None:
         while not stop.is_set():
             transport = await connect_with_retry(self.endpoint, stop,
-                                                 on_error=self._connect_error)
+                                                 on_error=self._connect_error,
+                                                 backoff=self._backoff,
+                                                 on_short_session=self._short_session)
             if transport is None:
                 return
             self.transport = transport
             self._connect_errors = 0
-            self._event("transport", state="open", peer=transport.peer)
+            opened_s = time.monotonic()
+            if (n := self._repeats.note("open")) is not None:
+                self._event("transport", state="open", peer=transport.peer, count=n)
             if self.cfg.clock.lockstep:
                 # join the simulator's lockstep: a TIMESYNC request (see docs/sitl_boat.md)
                 self.send(mm.timesync(0, round(self.now_s() * 1e9)))
@@ -198,11 +221,29 @@ class CompanionService:
                     data = await transport.recv()
                     self.on_bytes(data)
             except LinkClosed as exc:
-                self._event("transport", state="closed", reason=str(exc) or "peer closed")
+                self._transport_closed(str(exc) or "peer closed",
+                                       time.monotonic() - opened_s)
             finally:
                 self.transport = None
                 await transport.close()
             self._apply(self.core.transport_closed(self.now_s()))
+
+    def _transport_closed(self, reason: str, session_s: float) -> None:
+        """A session that lasted is said in full (with the short ones not yet said before
+        it); a run of short ones (a peer that accepts and hangs up) makes one line now and
+        then with a count, not two per reconnect."""
+        if session_s >= self._backoff.stable_s:
+            unsaid = self._repeats.flush("open") + self._repeats.flush("closed")
+            self._event("transport", state="closed", reason=reason,
+                        session_s=round(session_s, 3), unreported=unsaid)
+        elif (n := self._repeats.note("closed")) is not None:
+            self._event("transport", state="closed", reason=reason,
+                        session_s=round(session_s, 3), count=n)
+
+    def _short_session(self, count: int, wait_s: float) -> None:
+        if (n := self._repeats.note("short_session")) is not None:
+            self._event("transport", state="backoff", short_sessions=count,
+                        wait_s=round(wait_s, 3), count=n)
 
     def _connect_error(self, exc: BaseException) -> None:
         """Say why the link does not open (first time, then now and then), and keep trying."""
@@ -274,13 +315,18 @@ class CompanionService:
                 self._timesync(msg)
             return
         known = from_vehicle and link.target_system is not None
+        t = None
         if boot_ms is not None and known:
             step = self.clock.observe(int(boot_ms), self.wall())  # VehicleLink reports reboots
             if step:
                 core.rebase(step)
             if self.cfg.clock.lockstep:
                 self._lockstep_fallback(self.now_s())
-        self._apply(core.on_message(msg, self._time()))
+            verdict = self.clock.last_verdict
+            if verdict is not None:
+                t = replace(self._time(), sample_s=verdict.vehicle_s,
+                            sample_rejected=verdict.kind == REJECTED)
+        self._apply(core.on_message(msg, t if t is not None else self._time()))
         if not self._batching:
             self._run_due_cycle()
 
@@ -338,7 +384,25 @@ class CompanionService:
         """Timer work (heartbeat, command retries, link timeout, cycles when data stops)."""
         if not self._timesync_driven:
             self.drain_nmea()
-        self._apply(self.core.tick(self._time()))
+        t = self._time()
+        self._apply(self.core.tick(t))
+        report = self.bad_data.due(t.now_s, self.bad_data_counts())
+        if report is not None:
+            self._log_bad_data(report)
+
+    def bad_data_counts(self) -> dict[str, int]:
+        """Every bad-data counter, shell's and core's, as `group.name` -> count."""
+        core = self.core
+        judge = self.clock.judge
+        f = core.sensing.filter
+        return flatten(codec=self.codec.counters, link=core.link.counters,
+                       rejected=core.sensing.rejected_counts,
+                       time={"ahead": judge.rejected_ahead, "behind": judge.rejected_behind},
+                       filter={"rejected_times": f.rejected_times if f is not None else 0})
+
+    def _log_bad_data(self, report: BadDataSummary) -> None:
+        self.events.write(report.t_s, "bad_data", totals=report.totals,
+                          since_last=report.since_last, final=report.final)
 
     # --- the NMEA AIS feed ----------------------------------------------------------------
     async def open_nmea(self) -> None:
@@ -414,6 +478,10 @@ class CompanionService:
             if not lockstep:
                 self._apply(core.tick_link(self.now_s()))  # the timer stops with a stop
         await self.close_nmea()
+        final = self.bad_data.final(self.now_s(), self.bad_data_counts())
+        self._log_bad_data(final)  # before the closing keepup and stop records
+        if final.totals:
+            print(f"papf-companion: {final.line()}", file=sys.stderr, flush=True)
         self._apply(core.summary(self.now_s(), time.process_time() - self._cpu_start_s))
 
     def close_logs(self) -> None:

@@ -30,6 +30,7 @@ from papf_companion.estimation.decode import (
     decode_global_position,
     decode_gps_quality,
     decode_gps_raw,
+    decode_home_position,
     decode_vfr_hud,
 )
 from papf_companion.estimation.samples import AisSample, PositionSample, Rejected
@@ -44,6 +45,7 @@ from papf_companion.guidance.steering import Steering
 from papf_companion.mavlink import events as ev
 from papf_companion.mavlink import messages as mm
 from papf_companion.mavlink.mission import MissionDownload
+from papf_companion.mavlink.override import Override, OverrideDetector
 from papf_companion.mavlink.vehicle import VehicleLink
 from papf_companion.operator import intent as said
 from papf_companion.operator.mission_watch import MissionWatch
@@ -141,6 +143,9 @@ class GuidanceCore:
         self._mission_recheck = False
         self._mission_announced = False
         self.setup.on_downloaded = self._mission_downloaded
+        self.override = OverrideDetector()
+        """Is the vehicle following our targets or someone else's (its own reports)?"""
+        self.cycler.on_target = self.override.target_sent
         self.transport_open = False
         """Set by the shell: whether a transport carries what we send."""
         self.cycle_due = False
@@ -328,6 +333,8 @@ class GuidanceCore:
         if not from_vehicle or link.target_system is None:
             return
         self.setup.on_message(msg, now)
+        if t.sample_rejected:
+            return  # stamped far off the vehicle's clock (counted by the clock's judge)
         s = self.sensing
         if kind == "GLOBAL_POSITION_INT":
             self._position_lag_s = t.lag_s
@@ -349,6 +356,13 @@ class GuidanceCore:
                 s.reject(kind, sample, now)
             else:
                 s.heading(sample, self._sample_time(msg, t), kind, now)
+                if kind == "ATTITUDE":
+                    self._overridden(self.override.update_heading(sample.heading_enu_rad, now),
+                                     now)
+        elif kind == "POSITION_TARGET_GLOBAL_INT":
+            self._overridden(self.override.update_position_target(now), now)
+        elif kind == "NAV_CONTROLLER_OUTPUT":
+            self._overridden(self.override.update_nav_bearing(float(msg.nav_bearing), now), now)
         elif kind == "AIS_VESSEL":
             ais = decode_ais_vessel(msg)
             if isinstance(ais, Rejected):
@@ -360,13 +374,31 @@ class GuidanceCore:
             if change is not None and not self.setup.downloading:
                 self._mission_changed(change.reason, now)
         elif kind == "HOME_POSITION":
-            self.setup.origin_from(msg.latitude / 1e7, msg.longitude / 1e7, "HOME_POSITION",
-                                   now)
+            home = decode_home_position(msg)
+            if isinstance(home, Rejected):
+                s.reject(kind, home, now)
+            else:
+                self.setup.origin_from(*home, "HOME_POSITION", now)
+
+    def _overridden(self, found: Override | None, now: float) -> None:
+        """The vehicle follows someone else's targets (or ours again): log, say, tell."""
+        if found is None:
+            return
+        self.out.log(now, "override", active=found.active, reason=found.reason,
+                     since_s=round(found.since_s, 3), count=self.override.count)
+        if found.active:
+            self.out.notice(f"warning: overridden: {found.reason}")
+            self.cycler.intent(now, "override", f"overridden: {found.reason}", severity=4)
+        else:
+            self.cycler.intent(now, "override_clear", found.reason)
+        self.cycler.tell(said.Overridden(found.reason, found.active), now)
 
     @staticmethod
     def _sample_time(msg: Any, t: VehicleTime) -> float:
         """When a sample was measured, on the vehicle's clock: its own time_boot_ms, else the
         newest vehicle time seen (never the extrapolated clock: a backlog must age)."""
+        if t.sample_s is not None:
+            return t.sample_s  # as the clock judged it: unwrapped past 49.7 days
         boot_ms = getattr(msg, "time_boot_ms", None)
         if boot_ms is not None:
             return int(boot_ms) / 1000.0
@@ -391,6 +423,15 @@ class GuidanceCore:
             self._on_link_up(now)
         elif isinstance(event, ev.LinkLost):
             self._link_down(f"no heartbeat for {event.silence_s:.1f} s", now)
+        elif isinstance(event, ev.ModeChanged) and (event.reboot or event.new == BOOTING):
+            self.status.mode = event.new
+            log(now, "mode", old=event.old, new=event.new, by="vehicle",
+                reason="autopilot restarted")
+            self._vehicle_restarted(now)
+        elif isinstance(event, ev.ArmedChanged) and event.reboot:
+            self.status.armed = event.armed
+            log(now, "armed", armed=event.armed, by="vehicle", reason="autopilot restarted")
+            self._vehicle_restarted(now)
         elif isinstance(event, ev.ModeChanged):
             operator = self.engagement.on_mode_changed(event.old, event.new, now)
             self.status.mode = event.new
@@ -428,13 +469,25 @@ class GuidanceCore:
             log(now, "statustext", severity=event.severity, text=event.text)
             self.arming.on_statustext(event.text, now)
         elif isinstance(event, ev.VehicleRebooted):
-            log(now, "vehicle_rebooted")
+            log(now, "vehicle_rebooted", reason="its time_boot_ms went back (a new boot)")
+            self._vehicle_restarted(now)
             # Everything timed on the old boot clock is void: filters and tracks start over.
             if self.frame is not None:
                 self.sensing.start(self.frame)
             self.steering.reset()
             self.cycler.has_steered = False
             self._on_link_up(now)
+
+    def _vehicle_restarted(self, now: float) -> None:
+        """The autopilot restarted (its heartbeat, or its clock, says so): nobody's decision.
+        Our requests to the old boot are void and we have not steered the new one; under
+        takeover the start-up procedure runs again (EngagementPolicy.on_vehicle_restart)."""
+        self.engagement.on_vehicle_restart(now)
+        for command in (CMD_DO_SET_MODE, CMD_COMPONENT_ARM_DISARM):
+            self.link.cancel_command(command)
+        self.commander.hold = None
+        self.cycler.has_steered = False
+        self.steering.reset_reference()
 
     def _on_link_up(self, now: float) -> None:
         self.arming.link_up_s = now
@@ -448,6 +501,7 @@ class GuidanceCore:
             self.out.log(now, "link", state="lost", reason=why)
         self.status.link_up = False
         self.steering.reset_reference()
+        self.cycler.suspend_hold(now)
 
     # --- the autopilot's mission changing under us ------------------------------------------
     def _mission_changed(self, reason: str, now: float) -> None:
