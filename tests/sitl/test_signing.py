@@ -199,6 +199,12 @@ def test_mavproxy_with_the_same_key_is_still_the_ground_station(
         proxy.stdin.flush()
         vehicle.read_until(m, lambda h, _: h.get_type() == "HEARTBEAT"
                            and h.get_srcComponent() == 1 and h.custom_mode == HOLD)
+        # MAVProxy prints the ACK after the vehicle has switched: give its output a moment
+        # (a guard against a loaded machine, not a bound the test judges)
+        guard = time.monotonic() + GUARD_S
+        while not any("DO_SET_MODE: ACCEPTED" in ln for ln in lines) and \
+                time.monotonic() < guard and proxy.poll() is None:
+            time.sleep(0.05)
     finally:
         proxy.kill()
         proxy.wait(10)
