@@ -180,7 +180,11 @@ def demo_command(args: argparse.Namespace) -> int:
     return 0 if ok else 1
 
 
-async def run_service(cfg: Any, out: Path, args: argparse.Namespace) -> Any:
+async def run_service(cfg: Any, out: Path, args: argparse.Namespace, *,
+                      handle_signals: bool = True) -> Any:
+    """Run the service to the end of the voyage. With `handle_signals`, SIGINT and SIGTERM end
+    it as they end the service (HOLD, then exit); a caller that owns its signals (a suite
+    worker, which must stop at once and take its simulator down) passes False."""
     from papf_companion.service.app import CompanionService
     from papf_companion.service.command import _progress_printer
 
@@ -195,9 +199,10 @@ async def run_service(cfg: Any, out: Path, args: argparse.Namespace) -> Any:
 
     stop = asyncio.Event()
     service = CompanionService(cfg, log_dir=out, progress=watch, exit_when_done=True)
-    loop = asyncio.get_running_loop()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        loop.add_signal_handler(sig, stop.set)
+    if handle_signals:
+        loop = asyncio.get_running_loop()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            loop.add_signal_handler(sig, stop.set)
     status = await service.run(stop)
     if args.speedup is not None:
         # let the vehicle settle in HOLD for a moment of simulated time before truth is cut

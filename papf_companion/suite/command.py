@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import os
+import signal
 import sys
 import tempfile
 import time
@@ -136,9 +137,19 @@ def execute(suite: Suite, runs: Sequence[RunSpec], args: argparse.Namespace, tit
     return rows, encounters, meta
 
 
+def _interrupt_on_sigterm() -> None:
+    """SIGTERM stops a suite as Ctrl-C does: its workers and their simulators are stopped
+    (runner._stop_workers) instead of being left running when this process ends."""
+    def interrupt(_signum: int, _frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, interrupt)
+
+
 def suite_run_command(args: argparse.Namespace) -> int:
     from papf_companion.suite.report import totals, totals_line
 
+    _interrupt_on_sigterm()
     suite = load_suite(args.suite)
     runs = select(suite.runs, args.only, args.limit)
     validate_config(tasks_for(suite, runs[:1], args.out, False)[0])
@@ -160,6 +171,7 @@ def sweep_command(args: argparse.Namespace) -> int:
         sweep_runs,
     )
 
+    _interrupt_on_sigterm()
     suite = load_suite(args.suite)
     params = [parse_param(p) for p in args.param]
     names = [k for k, _ in params]

@@ -99,7 +99,7 @@ def _run(task: RunTask, out: Path, wall0: float) -> dict[str, Any]:
                                scenario=scenario)
         with (out / "service.log").open("w", encoding="utf-8") as log, \
                 contextlib.redirect_stderr(log), contextlib.redirect_stdout(log):
-            status = asyncio.run(demo.run_service(cfg, out, args))
+            status = asyncio.run(demo.run_service(cfg, out, args, handle_signals=False))
     finally:
         demo.stop_simulator(proc)
     wall_s = time.monotonic() - wall0
