@@ -179,7 +179,9 @@ def test_hold_at_the_last_goal_is_confirmed_before_the_service_leaves(
     path = tmp_path / "short_open_water.yaml"
     path.write_text(yaml.safe_dump(scenario, sort_keys=False), encoding="utf-8")
     # wall-paced, a stalled process is seconds of vehicle time: not this test's subject
-    tolerant = {"guidance": {"max_estimate_age_s": 2.5}, "filter": {"max_dead_reckoning_s": 3.0}}
+    # (at 5x a 0.3 s stall of a loaded machine is a 1.5 s target gap, the default failsafe)
+    tolerant = {"guidance": {"max_estimate_age_s": 2.5}, "filter": {"max_dead_reckoning_s": 3.0},
+                "keepup": {"failsafe_gap_fraction": 1.0}}
     result = run_loop(tmp_path, path, speedup=speedup, max_wall_s=MAX_WALL_S,
                       overrides=tolerant if speedup else None)
     assert result.service_rc == 0, result.service_stderr
