@@ -1,0 +1,1 @@
+"""The service config's sections, one module each; `service/config.py` puts them together."""
