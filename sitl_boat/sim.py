@@ -25,8 +25,8 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl_boat.autopilot import Autopilot, MavCodec, Outgoing
-from sitl_boat.autopilot.core import COMPID, SYSID
 from sitl_boat.autopilot.estimate import DEFAULT_EKF_SETTLE_S
+from sitl_boat.autopilot.ids import COMPID, SYSID
 from sitl_boat.autopilot.params import ParamSpec, ParamType
 from sitl_boat.clock import FrameClock
 from sitl_boat.link import Endpoint, LinkHub, TcpLink

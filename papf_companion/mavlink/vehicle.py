@@ -16,13 +16,16 @@ its heartbeats is checked again: one from the target's ids that does not name th
 of autopilot (a spoofed or mis-routed frame) is counted as ``bad_identity`` and changes
 nothing. A reboot is what the vehicle's time stream confirms (`boottime.BootTimeJudge`, with
 ArduPilot's firmware banner as evidence), never one message stamped in the past.
+
+The parts with a job of their own are beside it: `commands` (resends until the ack),
+`param_reads` (reads until the value, and its plausibility), `statustext` (chunk
+reassembly) and `readiness` (what the EKF flags and the pre-arm bit say).
 """
 
 from __future__ import annotations
 
 import math
-from collections import Counter, deque
-from dataclasses import dataclass
+from collections import Counter
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
@@ -30,18 +33,18 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from papf_companion.mavlink import messages
 from papf_companion.mavlink.boottime import LATE, REBOOTED, BootTimeJudge
 from papf_companion.mavlink.codec import COMPANION_COMPONENT_ID, COMPANION_SYSTEM_ID
+from papf_companion.mavlink.commands import PendingCommands
 from papf_companion.mavlink.events import (
     ArmedChanged,
-    CommandResult,
     Event,
     LinkLost,
     LinkUp,
     ModeChanged,
-    ParamReceived,
-    ParamRequestFailed,
-    StatusText,
     VehicleRebooted,
 )
+from papf_companion.mavlink.param_reads import ParamReads
+from papf_companion.mavlink.readiness import Readiness, readiness
+from papf_companion.mavlink.statustext import StatusTexts
 
 NOT_AUTOPILOT_TYPES = frozenset({
     mavlink.MAV_TYPE_GENERIC, mavlink.MAV_TYPE_GCS, mavlink.MAV_TYPE_ANTENNA_TRACKER,
@@ -56,39 +59,6 @@ ARDUPILOT_IDS = frozenset({mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA})
 BANNER_PREFIXES = ("ArduRover V", "ArduPilot V", "ArduCopter V", "ArduPlane V", "ArduSub V",
                    "APM:Rover V")
 """STATUSTEXTs ArduPilot sends as its firmware banner (at boot, and on a parameter fetch)."""
-PARAM_RANGES: dict[str, tuple[float, float, str, bool]] = {
-    "WP_SPEED": (0.0, 50.0, "m/s", False),
-    "GUID_TIMEOUT": (0.0, 3600.0, "s", True),
-    "CRUISE_SPEED": (0.0, 50.0, "m/s", False),
-    "CRUISE_THROTTLE": (0.0, 100.0, "%", True),
-}
-"""Plausible ranges (low, high, unit, whether low itself is allowed) of the parameters the
-service reads. A value outside is kept as NaN (callers already treat a non-finite value as
-unusable), counted as ``bad_param`` and explained in ``param_problems``: WP_SPEED = 1e30
-must not scale thrust to 2e-30 silently."""
-
-
-def check_param(name: str, value: float) -> str | None:
-    """Why this parameter value is implausible, or None when it is fine (or unknown)."""
-    limits = PARAM_RANGES.get(name)
-    if not math.isfinite(value):
-        return f"{name} is {value!r}, not a finite number"
-    if limits is None:
-        return None
-    low, high, unit, low_ok = limits
-    if low < value <= high or (low_ok and value == low):
-        return None
-    bracket = "[" if low_ok else "("
-    return f"{name} = {value:g} {unit} is outside the plausible {bracket}{low:g}, {high:g}]"
-STATUSTEXT_CHUNK_LEN = 50
-"""STATUSTEXT.text is 50 characters; ArduPilot splits longer texts into chunks sharing an id
-and ends with a shorter (NUL-terminated) chunk."""
-STATUSTEXT_CHUNK_TIMEOUT_S = 2.0
-STATUSTEXT_HISTORY = 100
-EKF_POSITION_NEEDED = (mavlink.EKF_ATTITUDE | mavlink.EKF_VELOCITY_HORIZ
-                       | mavlink.EKF_POS_HORIZ_ABS)
-"""EKF_STATUS_REPORT flags a Rover needs before GUIDED and arming can work: attitude,
-horizontal velocity and an absolute horizontal position (not constant-position mode)."""
 
 
 def _positive(name: str, value: float) -> float:
@@ -114,50 +84,6 @@ def _text(value: Any) -> str:
     if isinstance(value, bytes | bytearray):
         value = bytes(value).decode("ascii", "replace")
     return str(value).split("\x00", 1)[0]
-
-
-@dataclass(frozen=True, slots=True)
-class Readiness:
-    """Whether the autopilot reports itself able to arm and navigate now.
-
-    ``ready`` is None while it has reported neither EKF_STATUS_REPORT nor the SYS_STATUS
-    pre-arm bit (an autopilot that sends neither can only be asked).
-    """
-
-    ready: bool | None
-    reason: str
-
-
-def ekf_problem(flags: int) -> str | None:
-    """Why these EKF_STATUS_REPORT flags cannot navigate, or None when they can."""
-    if flags & mavlink.EKF_UNINITIALIZED:
-        return "EKF not initialised"
-    missing = EKF_POSITION_NEEDED & ~flags
-    if missing or flags & mavlink.EKF_CONST_POS_MODE:
-        return f"EKF has no absolute position yet (EKF_STATUS_REPORT flags {flags})"
-    return None
-
-
-@dataclass(slots=True)
-class _PendingCommand:
-    msg: Any
-    sent_s: float
-    sends: int = 1
-    in_progress: bool = False
-
-
-@dataclass(slots=True)
-class _PendingParam:
-    retries: int
-    sent_s: float | None = None
-    sends: int = 0
-
-
-@dataclass(slots=True)
-class _TextChunks:
-    severity: int
-    parts: list[str]
-    started_s: float
 
 
 class VehicleLink:
@@ -193,6 +119,7 @@ class VehicleLink:
                                         max_step_s=max(10.0, 2 * reboot_threshold_s))
         """Judges the target's time_boot_ms; its confirmed step back is the reboot."""
 
+
         self.target_system: int | None = None
         self.target_component: int | None = None
         self.connected = False
@@ -203,24 +130,26 @@ class VehicleLink:
         self.system_status: int | None = None
         self.vehicle_type: int | None = None
         self.time_boot_ms: int | None = None
-        self.params: dict[str, float] = {}
-        self.param_problems: dict[str, str] = {}
-        self.raw_params: dict[str, float] = {}
+        self.counters: Counter[str] = Counter()
+        """``other_source`` (not the autopilot), ``bad_identity`` (a heartbeat from the
+        target's ids that is not the autopilot's), ``bad_boot_time`` (time_boot_ms off the
+        stream), ``ack_not_for_us``, ``ack_unexpected``, ``bad_param``."""
+        self._commands = PendingCommands(self.command_timeout_s, self.command_retries,
+                                         self.counters)
+        self._param_reads = ParamReads(self.param_timeout_s, self.counters)
+        self.params: dict[str, float] = self._param_reads.values
+        """Each parameter read, NaN for an implausible value (see `param_reads`)."""
+        self.param_problems: dict[str, str] = self._param_reads.problems
+        """Why a parameter's value was refused (see PARAM_RANGES), by name."""
+        self.raw_params: dict[str, float] = self._param_reads.raw
         """Every parameter as the vehicle reported it, implausible ones too (for preflight,
         which must name the bad value and its fix; `params` holds NaN for those)."""
-        """Why a parameter's value was refused (see PARAM_RANGES), by name."""
         self.ekf_flags: int | None = None
         """The newest EKF_STATUS_REPORT.flags (None until one arrives)."""
         self.prearm_ok: bool | None = None
         """SYS_STATUS's pre-arm check bit (None until a SYS_STATUS that carries it)."""
-        self.statustexts: deque[StatusText] = deque(maxlen=STATUSTEXT_HISTORY)
-        self.counters: Counter[str] = Counter()
-        """``other_source`` (not the autopilot), ``bad_identity`` (a heartbeat from the
-        target's ids that is not the autopilot's), ``bad_boot_time`` (time_boot_ms off the
-        stream), ``ack_not_for_us``, ``ack_unexpected``."""
-        self._commands: dict[int, _PendingCommand] = {}
-        self._params: dict[str, _PendingParam] = {}
-        self._chunks: dict[int, _TextChunks] = {}
+        self._texts = StatusTexts()
+        self.statustexts = self._texts.history
         self._next_heartbeat_s: float | None = None
 
     # -- queries ------------------------------------------------------------------------------
@@ -232,27 +161,16 @@ class VehicleLink:
 
     @property
     def pending_commands(self) -> tuple[int, ...]:
-        return tuple(self._commands)
+        return tuple(self._commands.pending)
 
     @property
     def pending_params(self) -> tuple[str, ...]:
-        return tuple(self._params)
+        return tuple(self._param_reads.pending)
 
     def readiness(self) -> Readiness:
         """What the autopilot's own reports say about arming now: the EKF flags and the
         pre-arm check bit ArduPilot keeps in SYS_STATUS (healthy while armed)."""
-        reasons = []
-        if self.ekf_flags is not None:
-            problem = ekf_problem(self.ekf_flags)
-            if problem is not None:
-                reasons.append(problem)
-        if self.prearm_ok is False:
-            reasons.append("pre-arm checks failing (SYS_STATUS)")
-        if reasons:
-            return Readiness(False, "; ".join(reasons))
-        if self.ekf_flags is None and self.prearm_ok is None:
-            return Readiness(None, "no EKF_STATUS_REPORT or SYS_STATUS pre-arm report")
-        return Readiness(True, "ready to arm")
+        return readiness(self.ekf_flags, self.prearm_ok)
 
     # -- input --------------------------------------------------------------------------------
     def on_message(self, msg: Any, now_s: float) -> list[Event]:
@@ -267,23 +185,15 @@ class VehicleLink:
             return []
         events = self._on_boot_time(msg)
         if kind == "COMMAND_ACK":
-            events += self._on_command_ack(msg, now_s)
+            events += self._commands.on_ack(msg, now_s, self.system_id, self.component_id)
         elif kind == "PARAM_VALUE":
-            name = _text(msg.param_id)
-            value = float(msg.param_value)
-            self.raw_params[name] = value
-            problem = check_param(name, value)
-            if problem is not None:
-                self.counters["bad_param"] += 1
-                self.param_problems[name] = problem
-                value = math.nan
-            else:
-                self.param_problems.pop(name, None)
-            self.params[name] = value
-            self._params.pop(name, None)
-            events.append(ParamReceived(name, value))
+            events.append(self._param_reads.on_value(_text(msg.param_id),
+                                                     float(msg.param_value)))
         elif kind == "STATUSTEXT":
-            events += self._on_statustext(msg, now_s)
+            text = _text(msg.text)
+            if text.startswith(BANNER_PREFIXES):
+                self.boot_times.boot_banner()
+            events += self._texts.on_message(msg, text, now_s)
         elif kind == "EKF_STATUS_REPORT":
             self.ekf_flags = int(msg.flags)
         elif kind == "SYS_STATUS" and (msg.onboard_control_sensors_present
@@ -360,48 +270,6 @@ class VehicleLink:
             return [VehicleRebooted()]
         return []
 
-    def _on_command_ack(self, msg: Any, now_s: float) -> list[Event]:
-        # the autopilot addresses its ack to the command's sender; behind a router we also
-        # see acks meant for ground stations
-        if msg.target_system not in (0, self.system_id) or \
-                msg.target_component not in (0, self.component_id):
-            self.counters["ack_not_for_us"] += 1
-            return []
-        pending = self._commands.get(msg.command)
-        if pending is None:
-            # e.g. the second ack when both the first send and a retry got through
-            self.counters["ack_unexpected"] += 1
-            return []
-        if msg.result == mavlink.MAV_RESULT_IN_PROGRESS:
-            # resending would restart it: wait for the final ack instead
-            pending.in_progress = True
-            pending.sent_s = now_s
-            return []
-        del self._commands[msg.command]
-        return [CommandResult(msg.command, msg.result,
-                              msg.result == mavlink.MAV_RESULT_ACCEPTED, False)]
-
-    def _on_statustext(self, msg: Any, now_s: float) -> list[Event]:
-        text = _text(msg.text)
-        if text.startswith(BANNER_PREFIXES):
-            self.boot_times.boot_banner()
-        chunk_id = int(getattr(msg, "id", 0) or 0)
-        if chunk_id == 0:
-            return [self._text_event(msg.severity, text)]
-        chunks = self._chunks.get(chunk_id)
-        if chunks is None:
-            chunks = self._chunks[chunk_id] = _TextChunks(msg.severity, [], now_s)
-        chunks.parts.append(text)
-        if len(text) < STATUSTEXT_CHUNK_LEN:
-            del self._chunks[chunk_id]
-            return [self._text_event(chunks.severity, "".join(chunks.parts))]
-        return []
-
-    def _text_event(self, severity: int, text: str) -> StatusText:
-        event = StatusText(int(severity), text)
-        self.statustexts.append(event)
-        return event
-
     # -- output -------------------------------------------------------------------------------
     def send_command(self, msg: Any, now_s: float) -> list[Any]:
         """Send a COMMAND_LONG/COMMAND_INT and keep it until its COMMAND_ACK or timeout.
@@ -409,18 +277,13 @@ class VehicleLink:
         Pending commands are keyed by command id because that is all an ack carries: a new
         command with the same id replaces the pending one.
         """
-        now_s = _check_now(now_s)
-        if msg.get_type() not in ("COMMAND_LONG", "COMMAND_INT"):
-            raise ValueError(f"send_command takes COMMAND_LONG or COMMAND_INT, got "
-                             f"{msg.get_type()}")
-        self._commands[msg.command] = _PendingCommand(msg, now_s)
-        return [msg]
+        return self._commands.send(msg, _check_now(now_s))
 
     def cancel_command(self, command: int) -> bool:
         """Withdraw a pending command: no more resends, no CommandResult. For a request
         whose cause has cleared (a HOLD asked for during an outage that is over), which
         must not be delivered late. True if one was pending."""
-        return self._commands.pop(command, None) is not None
+        return self._commands.cancel(command)
 
     def request_params(self, names: list[str] | tuple[str, ...], now_s: float, *,
                        retries: int | None = None) -> list[Any]:
@@ -433,9 +296,7 @@ class VehicleLink:
         """
         now_s = _check_now(now_s)
         retries = self.param_retries if retries is None else _retries("retries", retries)
-        checked = [messages.check_param_name(name) for name in names]
-        for name in checked:
-            self._params[name] = _PendingParam(retries)
+        checked = self._param_reads.want(names, retries)
         return self._param_requests(now_s, checked)[1]
 
     def tick(self, now_s: float) -> tuple[list[Event], list[Any]]:
@@ -454,78 +315,22 @@ class VehicleLink:
                 self.connected = False
                 events.append(LinkLost(silence))
         # Nothing pending is the usual case, and a tick comes with every lockstep frame.
-        if self._commands:
-            command_events, resends = self._command_retries(now_s)
+        if self._commands.pending:
+            command_events, resends = self._commands.due(now_s)
             events += command_events
             out += resends
-        if self._params:
-            param_events, requests = self._param_requests(now_s, list(self._params))
+        if self._param_reads.pending:
+            param_events, requests = self._param_requests(now_s, list(self._param_reads.pending))
             events += param_events
             out += requests
-        if self._chunks:
-            events += self._stale_chunks(now_s)
-        return events, out
-
-    def _command_retries(self, now_s: float) -> tuple[list[Event], list[Any]]:
-        events: list[Event] = []
-        out: list[Any] = []
-        for command, pending in list(self._commands.items()):
-            waited = now_s - pending.sent_s
-            if pending.in_progress:
-                give_up = waited >= self.command_timeout_s * (self.command_retries + 1)
-            elif waited < self.command_timeout_s:
-                continue
-            else:
-                give_up = pending.sends > self.command_retries
-            if give_up:
-                del self._commands[command]
-                events.append(CommandResult(command, -1, False, True))
-                continue
-            if pending.in_progress:
-                continue
-            pending.msg = _retransmission(pending.msg)
-            pending.sends += 1
-            pending.sent_s = now_s
-            out.append(pending.msg)
+        if self._texts.pending:
+            events += self._texts.stale(now_s)
         return events, out
 
     def _param_requests(self, now_s: float, names: list[str]) -> tuple[list[Event], list[Any]]:
+        """Re-reads are spent only once the autopilot is known and while the link is up."""
         if self.target is None or not self.connected:
             return [], []
         assert self.target_system is not None and self.target_component is not None
-        events: list[Event] = []
-        out: list[Any] = []
-        for name in names:
-            pending = self._params.get(name)
-            if pending is None:
-                continue
-            if pending.sent_s is not None and now_s - pending.sent_s < self.param_timeout_s:
-                continue
-            if pending.sends > pending.retries:
-                del self._params[name]
-                events.append(ParamRequestFailed(name, pending.sends))
-                continue
-            pending.sends += 1
-            pending.sent_s = now_s
-            out.append(messages.param_request_read(self.target_system, self.target_component,
-                                                   name))
-        return events, out
-
-    def _stale_chunks(self, now_s: float) -> list[Event]:
-        """A chunked STATUSTEXT whose last chunk was lost still reaches the caller."""
-        events: list[Event] = []
-        for chunk_id, chunks in list(self._chunks.items()):
-            if now_s - chunks.started_s > STATUSTEXT_CHUNK_TIMEOUT_S:
-                del self._chunks[chunk_id]
-                events.append(self._text_event(chunks.severity, "".join(chunks.parts)))
-        return events
-
-
-def _retransmission(msg: Any) -> Any:
-    """COMMAND_LONG resends carry confirmation + 1, as the MAVLink command protocol asks, so
-    the autopilot can tell a retry from a new command; COMMAND_INT has no such field."""
-    if msg.get_type() != "COMMAND_LONG":
-        return msg
-    return mavlink.MAVLink_command_long_message(
-        msg.target_system, msg.target_component, msg.command, min(msg.confirmation + 1, 255),
-        msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+        return self._param_reads.requests(now_s, names, self.target_system,
+                                          self.target_component)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from papf_companion.mavlink.vehicle import ekf_problem
+from papf_companion.mavlink.readiness import ekf_problem
 
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
 FRAME_CLASS_BOAT = 2
