@@ -3,7 +3,9 @@
 * The guidance core and its pieces hold no socket, clock or file: no asyncio, socket, time,
   transport, tlog or event-log imports there.
 * The layers below the service never import it.
-* sitl_boat's autopilot has no import circle (its handlers see the autopilot as a Protocol).
+* sitl_boat's autopilot has no import circle: no module of it imports `core` (the handlers
+  see the autopilot as a Protocol, the mixins it is made of are imported by it).
+* No module is over the line limit but those listed, which are to shrink.
 """
 
 from __future__ import annotations
@@ -77,4 +79,37 @@ def test_sitl_boat_autopilot_has_no_import_circle() -> None:
     for name in sorted(graph):
         if name not in state:
             visit(name, [name])
-    assert "core" not in graph["commands"] | graph["telemetry"]
+    importers = sorted(name for name, deps in graph.items() if "core" in deps)
+    assert not importers, f"{importers} import core.py: take what they need from state.py"
+
+
+MAX_MODULE_LINES = 400
+"""Small modules with one job each: a module over this is split unless it is one thing."""
+OVER_THE_LIMIT = {
+    "papf_companion/service/config.py": 732,
+    "sitl_boat/scenario.py": 672,
+    "papf_companion/analysis/summary.py": 583,
+    "papf_companion/service/core.py": 577,
+    "papf_companion/planning/moving.py": 571,
+    "papf_companion/planning/planner.py": 535,
+    "papf_companion/analysis/tlog.py": 512,
+    "papf_companion/mavlink/transport.py": 497,
+    "sitl_boat/sim.py": 491,
+    "papf_companion/service/app.py": 490,
+    "papf_companion/analysis/figures.py": 430,
+    "sitl_boat/autopilot/commands.py": 408,
+    "papf_companion/analysis/timebase.py": 401,
+}
+"""The modules still over the limit, with their line counts when they were listed: each is
+to be split (then taken off this list), not to grow."""
+
+
+def test_no_module_is_over_the_line_limit_unless_listed() -> None:
+    counts = {str(p.relative_to(ROOT)): len(p.read_text().splitlines())
+              for pkg in ("papf_companion", "sitl_boat") for p in (ROOT / pkg).rglob("*.py")}
+    over = sorted(f"{path} ({n} lines)" for path, n in counts.items()
+                  if n > MAX_MODULE_LINES and path not in OVER_THE_LIMIT)
+    assert not over, f"over {MAX_MODULE_LINES} lines; split them: {over}"
+    stale = sorted(path for path in OVER_THE_LIMIT
+                   if counts.get(path, 0) <= MAX_MODULE_LINES)
+    assert not stale, f"within the limit now (or gone): take them off OVER_THE_LIMIT: {stale}"
