@@ -29,7 +29,13 @@ from sitl.limits import (
     assert_safe,
     scenario_goals,
 )
-from support.loop import SCENARIOS, LoopResult, relative_side, run_loop
+from support.loop import (
+    LOCKSTEP_HANG_GUARD_S,
+    SCENARIOS,
+    LoopResult,
+    relative_side,
+    run_loop,
+)
 
 pytestmark = pytest.mark.sitl
 
@@ -286,7 +292,7 @@ def held_to_first_leg(scenario: str, out_dir: Path) -> Path:
 
 def stop_service_when_simulation_ends(sitl: Any, service: Any) -> dict[str, Any]:
     """The simulator stops itself (--duration-s); then the service is stopped as well."""
-    sitl.proc.wait(timeout=MAX_WALL_S)
+    sitl.proc.wait(timeout=LOCKSTEP_HANG_GUARD_S)  # lockstep: only a hang guard
     service.terminate()
     return {}
 

@@ -122,6 +122,11 @@ def wait_vehicle_time(m: mavutil.mavfile, t_s: float, wall_timeout_s: float = 12
     raise AssertionError(f"vehicle time did not reach {t_s} s")
 
 
+LOCKSTEP_HANG_GUARD_S = 900.0
+"""The least wall time a lockstep voyage is given: its outcome is fixed on the vehicle's clock,
+and a run that takes 20 s alone took over 90 s with other work on both cores."""
+
+
 def run_loop(tmp: Path, scenario: str | Path, *, speedup: float | None = None,
              overrides: dict[str, Any] | None = None, max_wall_s: float = 120.0,
              during: Callable[[SitlProcess, subprocess.Popen[str]], dict[str, Any]] | None = None,
@@ -134,11 +139,14 @@ def run_loop(tmp: Path, scenario: str | Path, *, speedup: float | None = None,
 
     `connect_port` maps the simulator's port to the one the service should use (a proxy).
     The service is given --exit-when-done; a run that does not finish is stopped after
-    `max_wall_s` with SIGTERM (then its exit code must still be 0).
+    `max_wall_s` (in lockstep at least LOCKSTEP_HANG_GUARD_S) with SIGTERM (then its exit code
+    must still be 0).
     """
     scenario = Path(scenario)
     if not scenario.is_absolute():
         scenario = SCENARIOS / scenario
+    if speedup is None:  # in lockstep the guard only catches a hang: the load sets the wall time
+        max_wall_s = max(max_wall_s, LOCKSTEP_HANG_GUARD_S)
     out = tmp / "run"
     out.mkdir(parents=True, exist_ok=True)
     truth_path = out / "truth.jsonl"
