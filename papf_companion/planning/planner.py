@@ -16,13 +16,19 @@ static planner's.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 import numpy as np
 
 from papf_companion.planning import fields
 from papf_companion.planning.angles import wrap_pi
+from papf_companion.planning.channel import (
+    ChannelAdvice,
+    ChannelSet,
+    channel_advice,
+    with_margins,
+)
 from papf_companion.planning.limits import (
     SpeedBand,
     angle_limit,
@@ -88,6 +94,7 @@ class PlannerInputs:
     moving: ObstacleSet | None = None
     predicted: ObstacleSet | None = None
     traffic: Traffic | None = None  # the vessels for the seamanship layer (see `traffic_of`)
+    channels: ChannelSet | None = None  # charted narrow channels (rule 9, `channel.py`)
 
     def traffic_of(self) -> Traffic | None:
         """The traffic: given here, or carried by the predicted set `moving_obstacles` built
@@ -161,6 +168,7 @@ class PlannerOutput:
     nearest_moving: str = ""
     inside_moving: str = ""  # the footprint the vehicle is inside: it steers out, not holds
     advice: Advice = field(default_factory=Advice)  # the seamanship manoeuvre in force
+    channel: ChannelAdvice = field(default_factory=ChannelAdvice)  # rule 9 in force
 
 
 def _hold(status: Status, reason: str, own: OwnShip, **extra: object) -> PlannerOutput:
@@ -260,6 +268,15 @@ def plan(
         "nearest_obstacle": nearest,
     }
     moving = inputs.moving if inputs.moving is not None else _NO_OBSTACLES
+    traffic = inputs.traffic_of()
+    # Rule 9: in a charted channel, the lane, the channel traffic and its margins.
+    chan = ChannelAdvice()
+    if inputs.channels is not None and inputs.channels.channels:
+        chan = channel_advice(own.x_m, own.y_m, own.heading_enu_rad, own.speed_mps, g,
+                              inputs.channels, obstacles, moving, traffic,
+                              params.cruise_speed_mps)
+        if chan.margins_m and traffic is not None:
+            moving = with_margins(moving, chan, traffic.params.safety_margin_m)
     n_moving = len(moving)
     inside_moving = ""
     if n_moving:
@@ -280,7 +297,6 @@ def plan(
     if goal_distance <= goal.acceptance_radius_m:
         return _hold(Status.REACHED, "goal reached", own, **where), PlannerMemory()
 
-    traffic = inputs.traffic_of()
     seamanship_on = traffic is not None and traffic.params.enabled
     # A route round large, slow hulls, once the field makes no progress among them.
     route = memory.route if memory.goal_xy_m == g else ()
@@ -291,11 +307,16 @@ def plan(
         if blocked:
             return _hold(Status.STALLED, blocked, own, **where), memory
     g_field = route[0] if route else g  # the field steers for the next waypoint
+    if chan.lane_goal_xy_m is not None and not route:
+        g_field = chan.lane_goal_xy_m  # in a channel: for the lane line ahead
     progress_distance = route_length_m(q, route) if route else goal_distance
     # Seamanship: a give-way or stand-on manoeuvre turns the attraction onto its course.
     advice, sea_memory = Advice(), None
     if seamanship_on:
         assert traffic is not None
+        if chan.handled:  # met in the lanes, not by an open-water manoeuvre
+            traffic = replace(traffic, contacts=tuple(
+                c for c in traffic.contacts if c.contact_id not in chan.handled))
         advice, sea_memory = advise(
             own.x_m, own.y_m, own.heading_enu_rad, own.speed_mps, g_field, traffic,
             params.cruise_speed_mps, params.min_speed_mps, memory.seamanship)
@@ -308,8 +329,8 @@ def plan(
     rep1x = rep1y = rep2x = rep2y = 0.0
     if n_obstacles:
         rep1x, rep1y, rep2x, rep2y = fields.repulsive_force_sums(
-            q, closest, clearance, g, params.k_rep, params.d_rep_m, params.rep_goal_exponent
-        )
+            q, closest, clearance, g, params.k_rep, min(params.d_rep_m, chan.bank_range_m),
+            params.rep_goal_exponent)
     ideal_x = f_att[0] + rep1x + rep2x
     ideal_y = f_att[1] + rep1y + rep2y
     mrep1x = mrep1y = mrep2x = mrep2y = 0.0
@@ -318,8 +339,11 @@ def plan(
     if n_obstacles and min_clearance < params.d_rep_m:
         yield_to_static = _toward_static(q, closest[i_near], min_clearance, params.d_rep_m)
     if n_moving:
+        short = None  # channel vessels: the field only across the slack outside their margin
+        if chan.handled:
+            short = np.array([n in chan.handled for n in moving.names])
         mrep1x, mrep1y, mrep2x, mrep2y = _moving_repulsion(
-            q, g, moving, m_closest, m_clearance, m_inside, params
+            q, g, moving, m_closest, m_clearance, m_inside, params, short, chan.vessel_range_m
         )
         if yield_to_static is not None:
             mrep1x, mrep1y = _yield(mrep1x, mrep1y, yield_to_static)
@@ -330,7 +354,9 @@ def plan(
 
     # Predictive (eqs 8-10), on the ideal heading.
     prd1x = prd1y = prd2x = prd2y = 0.0
-    if params.predictive and n_obstacles:
+    # In a channel the lane (chosen on the free water ahead) takes the place of the chart's
+    # predictive term, whose push round a buoy in the lane would be toward the other lane.
+    if params.predictive and n_obstacles and not chan.channel:
         prd1x, prd1y, prd2x, prd2y = fields.predictive_force_sums(
             q,
             closest,
@@ -377,7 +403,8 @@ def plan(
     # Manoeuvring for traffic is not a local minimum: the watchdog starts afresh after it.
     # On a route, progress is measured along the route that is left.
     g = (goal.x_m, goal.y_m)
-    if memory.goal_xy_m == g and not advice.action and route == memory.route:
+    if (memory.goal_xy_m == g and not advice.action and not chan.waiting
+            and route == memory.route):
         best, idle = memory.best_goal_distance_m, memory.steps_without_progress
     else:  # a new goal (or route) starts the watchdog afresh
         best, idle = math.inf, 0
@@ -409,8 +436,10 @@ def plan(
     else:
         band, speed = SpeedBand.CONSTANT, params.cruise_speed_mps
     speed = _advised_speed(speed, own.speed_mps, advice, params)
+    if chan.speed_cap_mps is not None and speed > chan.speed_cap_mps:  # speed before margins
+        speed = max(chan.speed_cap_mps, min(speed, own.speed_mps - params.decel_mps2 * params.dt_s))
     heading = wrap_pi(own.heading_enu_rad + turn)
-    reason = advice.reason
+    reason = "; ".join(r for r in (chan.reason, advice.reason) if r)
     if inside_moving:
         reason = f"inside the safety margin of contact {inside_moving!r}: steering out of it"
     return PlannerOutput(
@@ -426,6 +455,7 @@ def plan(
         **where,  # type: ignore[arg-type]
         forces=forces,
         advice=advice,
+        channel=chan,
     ), memory
 
 
@@ -477,6 +507,8 @@ def _moving_repulsion(
     clearance: np.ndarray,
     inside: np.ndarray,
     params: PlannerParams,
+    short: np.ndarray | None = None,
+    short_range_m: float = math.inf,
 ) -> tuple[float, float, float, float]:
     """Eq 2 on the moving footprints, summed; from inside one, a strong push out of it.
 
@@ -488,8 +520,9 @@ def _moving_repulsion(
     if inside.any():
         closest = closest.copy()
         clearance = clearance.copy()
-        rho_in = INSIDE_MOVING_RHO_FRACTION * params.d_rep_m
         for i in np.flatnonzero(inside):
+            near = params.d_rep_m if short is None or not short[i] else short_range_m
+            rho_in = INSIDE_MOVING_RHO_FRACTION * min(params.d_rep_m, near)
             out_x, out_y = closest[i, 0] - q[0], closest[i, 1] - q[1]
             norm = math.hypot(out_x, out_y)
             if norm <= fields.MIN_DISTANCE_M:
@@ -500,9 +533,13 @@ def _moving_repulsion(
                 out_x, out_y, norm = 1.0, 0.0, 1.0  # at the very centre: any way out will do
             closest[i] = (q[0] - rho_in * out_x / norm, q[1] - rho_in * out_y / norm)
             clearance[i] = rho_in
-    return fields.repulsive_force_sums(
-        q, closest, clearance, g, params.k_rep, params.d_rep_m, params.rep_goal_exponent
-    )
+    k, d_o, n = params.k_rep, params.d_rep_m, params.rep_goal_exponent
+    if short is None or not short.any():
+        return fields.repulsive_force_sums(q, closest, clearance, g, k, d_o, n)
+    far = fields.repulsive_force_sums(q, closest[~short], clearance[~short], g, k, d_o, n)
+    near = fields.repulsive_force_sums(q, closest[short], clearance[short], g, k,
+                                       min(d_o, short_range_m), n)
+    return far[0] + near[0], far[1] + near[1], far[2] + near[2], far[3] + near[3]
 
 
 def _predicted_forces(
