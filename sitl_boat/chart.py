@@ -67,8 +67,8 @@ def read_chart(path: str | Path, frame: LocalFrame, line_width_m: float,
             raise ChartFileError(path_i, "is not a GeoJSON Feature")
         props = feature.get("properties") or {}
         raw = feature.get("geometry")
-        if raw is None:
-            continue
+        if raw is None or (isinstance(props, dict) and props.get("papf:kind") == "channel"):
+            continue  # unlocated, or a channel's centreline (water for the companion's rule 9)
         try:
             geom = shapely.force_2d(shape(raw))
         except Exception as exc:  # shapely raises many kinds on malformed coordinates

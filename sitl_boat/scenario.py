@@ -310,6 +310,7 @@ _TOP_KEYS = {
     "boat": "BoatParams overrides", "params": "autopilot parameters", "truth": "truth log",
     "task": "the companion's goals (read by papf-companion demo; the simulator ignores it)",
     "chart": "a GeoJSON chart of further obstacles",
+    "channels": "narrow channels for the companion's rule 9 (the simulator ignores them)",
     "nmea_out": "udp:HOST:PORT for the traffic as NMEA AIVDM",
 }
 

@@ -1,6 +1,7 @@
 # A 40 m wide channel running north between two banks, with a buoy in its eastern lane (given
 # in lat/lon, at about x 10 m, y 450 m) and a ferry coming down the western lane. Task: transit
-# from the south entrance to about (0, 800). See open_water.yaml for every key and its units.
+# from the south entrance to about (0, 800). The channel is marked for the companion's rule 9
+# (`channels:`). See open_water.yaml for every key and its units.
 
 name: narrow_channel
 
@@ -15,6 +16,11 @@ obstacles:
     polygon: [[20.0, 0.0], [200.0, 0.0], [200.0, 700.0], [20.0, 700.0]]
   - name: channel_buoy           # a circle given in lat/lon: lat_deg, lon_deg, radius_m
     circle_ll: {lat_deg: 54.354043, lon_deg: 10.170154, radius_m: 1.5}
+
+channels:                        # for the companion (rule 9: keep to the starboard side);
+  - name: main_channel           # the simulator ignores this section
+    centreline: [[0.0, 0.0], [0.0, 700.0]]
+    width_m: 40.0
 
 traffic:
   - mmsi: 211000042

@@ -29,6 +29,7 @@ from shapely.geometry.base import BaseGeometry
 from papf_companion.chart.model import Chart
 from papf_companion.config.errors import ConfigError
 from papf_companion.geodesy import LocalFrame
+from papf_companion.planning.channel import Channel
 
 LIMIT_M = 1e6
 """A feature more than 1000 km from the origin is a mistake (swapped lat/lon, wrong file)."""
@@ -39,6 +40,8 @@ WGS84_CRS = ("urn:ogc:def:crs:OGC:1.3:CRS84", "urn:ogc:def:crs:OGC::CRS84", "EPS
              "urn:ogc:def:crs:EPSG::4326")
 BUFFER_QUAD_SEGMENTS = 8
 """Round caps and joins of buffered lines and points: chords sag at most 2 % of the radius."""
+KIND_KEY, CHANNEL_KIND = "papf:kind", "channel"
+"""A LineString feature with `"papf:kind": "channel"` is a narrow channel's centreline."""
 MIN_AREA_M2 = 1e-3
 """Pieces smaller than this (slivers from repairs or clipping) are not obstacles."""
 AREA_EDGE_POINTS = 32
@@ -131,6 +134,8 @@ class _Reader:
         raw = feature.get("geometry")
         if raw is None:
             return None  # RFC 7946 allows unlocated features: nothing to avoid
+        if props.get(KIND_KEY) == CHANNEL_KIND:
+            return None  # a channel is water to keep to, not an obstacle
         kind = raw.get("type") if isinstance(raw, dict) else None
         known = POLYGON_TYPES + LINE_TYPES + POINT_TYPES
         if kind not in known:
@@ -298,4 +303,55 @@ def load_geojson_chart(path: str | Path, origin: tuple[float, float] | None,
     frame = LocalFrame(origin[0], origin[1])
     names, polygons, warnings = read_geojson(path, frame, options)
     return Chart(origin[0], origin[1], tuple(names), tuple(polygons), source=str(path),
-                 warnings=tuple(warnings))
+                 warnings=tuple(warnings), channels=read_geojson_channels(path, frame))
+
+
+def read_geojson_channels(path: str | Path, frame: LocalFrame) -> tuple[Channel, ...]:
+    """The channels of a GeoJSON chart: LineString features with `"papf:kind": "channel"`,
+    `width_m` (required), and optional `lane_fraction` and `speed_mps` properties."""
+    file = str(path)
+    reader = _Reader(file, frame, GeoJsonOptions())
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return ()  # read_geojson, called first, reports an unreadable file
+    out: list[Channel] = []
+    for i, feature in enumerate(_features(data, reader)):
+        props = (feature.get("properties") or {}) if isinstance(feature, dict) else {}
+        if not isinstance(props, dict) or props.get(KIND_KEY) != CHANNEL_KIND:
+            continue
+        path_i = f"features[{i}]"
+        raw = feature.get("geometry")
+        if not isinstance(raw, dict) or raw.get("type") != "LineString":
+            raise reader.fail(f"{path_i}.geometry", "a channel must be a LineString (its "
+                              "centreline)", "draw the channel's centreline as a line and "
+                              "give its width in properties.width_m")
+        if "width_m" not in props:
+            raise reader.fail(f"{path_i}.properties.width_m", "is missing",
+                              "give the channel's width in metres")
+        width = reader.width(props, "width_m", 0.0, path_i)
+        extra = {}
+        for key, low, high in (("lane_fraction", 0.0, 0.49), ("speed_mps", 0.0, 100.0)):
+            if key in props:
+                value = props[key]
+                if isinstance(value, bool) or not isinstance(value, int | float) or not (
+                        math.isfinite(value) and low <= value <= high):
+                    raise reader.fail(f"{path_i}.properties.{key}", f"must be a number in "
+                                      f"[{low:g}, {high:g}], got {value!r}",
+                                      f"give {key} or leave it out")
+                extra[key] = float(value)
+        try:
+            lonlat = shapely.get_coordinates(shape(raw))
+        except (ValueError, TypeError, AttributeError, IndexError, KeyError,
+                shapely.errors.GEOSException) as exc:
+            raise reader.fail(f"{path_i}.geometry.coordinates", f"is not a valid LineString "
+                              f"({exc})", "give [lon, lat] positions") from None
+        x, y = frame.to_local_arrays(lonlat[:, 1], lonlat[:, 0])
+        name = str(props.get("name") or f"channel {i}")
+        try:
+            out.append(Channel(name, tuple(zip(x.tolist(), y.tolist(), strict=True)), width,
+                               extra.get("lane_fraction"), extra.get("speed_mps")))
+        except ValueError as exc:
+            raise reader.fail(f"{path_i}.geometry", str(exc),
+                              "draw a centreline that does not cross itself") from None
+    return tuple(out)

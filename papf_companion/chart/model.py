@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from shapely.geometry import Polygon
 
 from papf_companion.geodesy import LocalFrame
+from papf_companion.planning.channel import Channel
 from papf_companion.planning.obstacles import ObstacleSet
 
 MARGIN_QUAD_SEGMENTS = 8
@@ -29,6 +30,8 @@ class Chart:
     origin_alt_m: float = 0.0
     source: str = ""
     warnings: tuple[str, ...] = ()
+    channels: tuple[Channel, ...] = ()
+    """Narrow channels marked on the chart (rule 9): water, not obstacles."""
 
     def frame(self) -> LocalFrame:
         """The local frame the polygons are expressed in."""

@@ -21,11 +21,12 @@ from typing import Any
 from shapely.geometry import Polygon
 from shapely.validation import explain_validity
 
-from papf_companion.chart.geojson import GeoJsonOptions, read_geojson
+from papf_companion.chart.geojson import GeoJsonOptions, read_geojson, read_geojson_channels
 from papf_companion.chart.model import Chart
 from papf_companion.config.errors import ConfigError
 from papf_companion.config.yamlio import Section, load_yaml
 from papf_companion.geodesy import LocalFrame
+from papf_companion.planning.channel import Channel
 from papf_companion.planning.obstacles import circle_polygon
 
 LIMIT_M = 1e6
@@ -33,6 +34,7 @@ LIMIT_M = 1e6
 MAX_RADIUS_M = 1e4
 MAX_NAME_CHARS = 64
 SHAPE_KEYS = ("circle", "polygon", "circle_ll", "polygon_ll")
+CHANNEL_KEYS = ("name", "centreline", "centreline_ll", "width_m", "lane_fraction", "speed_mps")
 def _nearest_line(lines: Mapping[str, int], path: str) -> int | None:
     """The line of `path`, else of its closest ancestor (a missing key has no line)."""
     probe = path
@@ -53,14 +55,14 @@ def _number(value: Any) -> float | None:
 
 
 def _points(
-    sec: Section, key: str, lat_lon: bool, frame: LocalFrame
+    sec: Section, key: str, lat_lon: bool, frame: LocalFrame, least: int = 3
 ) -> list[tuple[float, float]]:
     point_shape = "[lat_deg, lon_deg]" if lat_lon else "[x_m, y_m]"
     shape = f"[{point_shape}, ...]"
     raw = sec.raw(key)
-    if not isinstance(raw, list) or len(raw) < 3:
+    if not isinstance(raw, list) or len(raw) < least:
         got = f"{len(raw)} point(s)" if isinstance(raw, list) else repr(raw)
-        sec.fail(key, f"needs at least 3 points, got {got}", f"write {shape}")
+        sec.fail(key, f"needs at least {least} points, got {got}", f"write {shape}")
     limits = ((-90.0, 90.0), (-180.0, 180.0)) if lat_lon else ((-LIMIT_M, LIMIT_M),) * 2
     names = ("lat_deg", "lon_deg") if lat_lon else ("x_m", "y_m")
     out = []
@@ -165,6 +167,57 @@ def parse_obstacles(
     return out
 
 
+def _channel(sec: Section, seen: dict[str, str], frame: LocalFrame) -> Channel:
+    _only(sec, CHANNEL_KEYS)
+    if not sec.has("name"):
+        sec.fail("", "has no name", "add `name: <unique text>` to every channel")
+    name = sec.text("name")
+    if not name.strip() or len(name) > MAX_NAME_CHARS or name in seen:
+        sec.fail("name", f"{name!r} must be 1 to {MAX_NAME_CHARS} characters and unique",
+                 "give every channel its own short name")
+    seen[name] = sec.path
+    keys = [k for k in ("centreline", "centreline_ll") if sec.has(k)]
+    if len(keys) != 1:
+        sec.fail("", "needs exactly one of centreline ([[x_m, y_m], ...]) or centreline_ll "
+                 "([[lat_deg, lon_deg], ...])", "give the channel's centreline once")
+    points = _points(sec, keys[0], keys[0] == "centreline_ll", frame, least=2)
+    width = sec.number("width_m", min_value=0.0, min_exclusive=True, max_value=1e4)
+    lane = (sec.number("lane_fraction", min_value=0.0, max_value=0.49)
+            if sec.has("lane_fraction") else None)
+    speed = (sec.number("speed_mps", min_value=0.0, min_exclusive=True, max_value=100.0)
+             if sec.has("speed_mps") else None)
+    sec.done()
+    try:
+        return Channel(name, tuple(points), width, lane, speed)
+    except ValueError as exc:
+        sec.fail(keys[0], str(exc), "give a centreline that does not cross itself")
+    raise AssertionError  # unreachable: fail raises
+
+
+def parse_channels(
+    items: Any, key: str, file: str, lines: Mapping[str, int], frame: LocalFrame
+) -> list[Channel]:
+    """Validate a `channels:` list (rule 9: centreline + width, water not obstacles)."""
+    if items is None:
+        return []
+    if not isinstance(items, list):
+        raise ConfigError(file, key, f"must be a list of channels, got {items!r}",
+                          "write each channel as a `- name: ...` list item with centreline "
+                          "and width_m", _nearest_line(lines, key))
+    seen: dict[str, str] = {}
+    out = []
+    for i, item in enumerate(items):
+        path = f"{key}[{i}]"
+        try:
+            out.append(_channel(Section(item, path, file, lines), seen, frame))
+        except ConfigError as exc:
+            if exc.line is not None:
+                raise
+            raise ConfigError(exc.file, exc.key, exc.problem, exc.fix,
+                              _nearest_line(lines, exc.key)) from None
+    return out
+
+
 def _origin(top: Section) -> tuple[float, float, float]:
     keys = [k for k in ("home", "origin") if top.has(k)]
     if not keys:
@@ -183,13 +236,13 @@ def _origin(top: Section) -> tuple[float, float, float]:
     return lat, lon, alt
 
 
-def _linked_geojson(top: Section, base: Path, frame: LocalFrame,
-                   options: GeoJsonOptions | None) -> tuple[list[str], list[Polygon], list[str]]:
+def _linked_geojson(top: Section, base: Path, frame: LocalFrame, options: GeoJsonOptions | None
+                    ) -> tuple[list[str], list[Polygon], list[str], list[Channel]]:
     """The obstacles of the GeoJSON chart a `chart: {file, line_width_m, point_radius_m}`
     section names (the simulator reads the same section, so both see the same world)."""
     sec = top.section("chart", required=False)
     if sec is None:
-        return [], [], []
+        return [], [], [], []
     opts = options or GeoJsonOptions()
     rel = sec.text("file")
     path = Path(rel) if Path(rel).is_absolute() else base / rel
@@ -204,7 +257,8 @@ def _linked_geojson(top: Section, base: Path, frame: LocalFrame,
                                   min_exclusive=True, max_value=1e3),
     )
     sec.done()
-    return read_geojson(path, frame, opts)
+    names, polygons, warnings = read_geojson(path, frame, opts)
+    return names, polygons, warnings, list(read_geojson_channels(path, frame))
 
 
 def load_yaml_chart(path: str | Path, options: GeoJsonOptions | None = None) -> Chart:
@@ -221,9 +275,10 @@ def load_yaml_chart(path: str | Path, options: GeoJsonOptions | None = None) -> 
     except ValueError as exc:  # unreachable after the range checks; kept for a clear message
         raise ConfigError(file, "origin", str(exc), "fix the origin") from None
     items = parse_obstacles(top.raw("obstacles"), "obstacles", file, lines, frame)
+    channels = parse_channels(top.raw("channels"), "channels", file, lines, frame)
     names = [n for n, _ in items]
     polygons = [p for _, p in items]
-    more_names, more_polygons, warnings = _linked_geojson(
+    more_names, more_polygons, warnings, more_channels = _linked_geojson(
         top, Path(path).resolve().parent, frame, options)
     clash = set(names) & set(more_names)
     if clash:
@@ -237,4 +292,5 @@ def load_yaml_chart(path: str | Path, options: GeoJsonOptions | None = None) -> 
         origin_alt_m=alt,
         source=file,
         warnings=tuple(warnings),
+        channels=tuple(channels + more_channels),
     )

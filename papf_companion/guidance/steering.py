@@ -25,6 +25,7 @@ from papf_companion.planning import (
     plan,
 )
 from papf_companion.planning.angles import wrap_pi
+from papf_companion.planning.channel import ChannelSet
 from papf_companion.planning.moving import (
     Encounter,
     EncounterMemory,
@@ -56,7 +57,8 @@ class Steering:
     def __init__(self, planner: PlannerParams, moving: MovingParams, static: ObstacleSet,
                  static_raw: ObstacleSet, *, margin_m: float, max_heading_lag_rad: float,
                  cpu_time: Callable[[], float] | None = None,
-                 chart_query: ChartQuery | None = None, hull: Hull | None = None) -> None:
+                 chart_query: ChartQuery | None = None, hull: Hull | None = None,
+                 channels: ChannelSet | None = None) -> None:
         self.planner = planner
         self.moving = moving
         self.static = static
@@ -69,6 +71,7 @@ class Steering:
         self.hull = hull
         """The own hull: planning starts from its centre (the fix is the GPS antenna's) and
         each step reports the hull's clearance; None plans from the fix."""
+        self.channels = channels  # narrow channels on the chart (rule 9), or None
         self.memory = PlannerMemory()
         self.encounters: EncounterMemory | None = None
         self.ref_heading_enu_rad: float | None = None
@@ -109,7 +112,7 @@ class Steering:
         query = self.chart_query
         static = self.static if query is None else query(x_m, y_m, goal, False)
         inputs = PlannerInputs(own, goal, static, moving=picture.current,
-                               predicted=picture.predicted)
+                               predicted=picture.predicted, channels=self.channels)
         cpu0 = self._meter()
         out, memory = plan(inputs, self.planner, self.memory)
         if out.status is Status.INSIDE_OBSTACLE and self.margin_m > 0:

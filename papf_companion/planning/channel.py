@@ -158,7 +158,7 @@ class ChannelAdvice:
     margins_m: tuple[tuple[str, float], ...] = ()  # (vessel, reduced margin) in force
     handled: tuple[str, ...] = ()  # vessels met in the lanes (not by the seamanship layer)
     lateral_m: float = math.nan  # our offset from the centreline, + = starboard
-    lane_m: float = math.nan  # the lane line's offset, + = starboard
+    lane_m: float = math.nan  # the offset steered for (the lane, or outside a margin)
     waiting: bool = False  # speed 0 (or following): no room to pass yet
     bank_range_m: float = math.inf  # the chart outlines' repulsive range here (lane to edge)
     vessel_range_m: float = math.inf  # the channel vessels' repulsive range (outside margins)

@@ -169,6 +169,8 @@ class ChartConfig:
     """Obstacles within this of the boat are planned on (None: planner_range_m(planner))."""
     warnings: tuple[str, ...] = ()
     """What the chart reader repaired (invalid outlines, filled holes)."""
+    channels: tuple[Any, ...] = ()
+    """Narrow channels (planning.channel.Channel) from the chart and `chart.channels`."""
 
 
 @dataclass(frozen=True)
@@ -222,6 +224,8 @@ class ServiceConfig:
     logs: LogsConfig = field(default_factory=LogsConfig)
     source: str = ""
     nmea: NmeaConfig = field(default_factory=NmeaConfig)
+    channels: dict[str, float] = field(default_factory=dict)
+    """Overrides for the rule 9 parameters (planning.channel.ChannelParams field -> value)."""
 
 
 def _rate(sec: Section, key: str, default: float, low: float = 0.0, high: float = 50.0) -> float:
@@ -453,6 +457,7 @@ def _chart(sec: Section | None, origin: tuple[float, float] | None, base: Path,
     polygons: list[Polygon] = []
     sources: list[str] = []
     warnings: tuple[str, ...] = ()
+    channels: list[Any] = []
     if sec.has("file"):
         rel = sec.text("file")
         path = (base / rel) if not Path(rel).is_absolute() else Path(rel)
@@ -476,6 +481,11 @@ def _chart(sec: Section | None, origin: tuple[float, float] | None, base: Path,
                 poly = Polygon(ring)
             names.append(name)
             polygons.append(poly)
+        for ch in chart.channels:
+            if not same:
+                ch = dataclasses.replace(ch, centreline=tuple(
+                    ours.to_local(*theirs.to_geodetic(x, y)) for x, y in ch.centreline))
+            channels.append(ch)
     if sec.has("obstacles"):
         if origin is None:
             sec.fail("obstacles", "needs an origin for its local coordinates",
@@ -485,6 +495,18 @@ def _chart(sec: Section | None, origin: tuple[float, float] | None, base: Path,
                                           LocalFrame(*origin)):
             names.append(name)
             polygons.append(poly)
+    if sec.has("channels"):
+        from papf_companion.chart.yamlchart import parse_channels
+
+        if origin is None:
+            sec.fail("channels", "needs an origin for its local coordinates",
+                     "add `origin: {lat_deg, lon_deg}` at the top level or a `chart.file`")
+        channels += parse_channels(sec.raw("channels"), sec.key_path("channels"), file, lines,
+                                   LocalFrame(*origin))
+    twice = sorted({c.name for c in channels if [d.name for d in channels].count(c.name) > 1})
+    if twice:
+        sec.fail("channels", f"channel name {twice[0]!r} appears twice",
+                 "give every channel a unique name")
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:
         sec.fail("obstacles", f"obstacle name {dupes[0]!r} appears twice",
@@ -493,7 +515,7 @@ def _chart(sec: Section | None, origin: tuple[float, float] | None, base: Path,
     return ChartConfig(tuple(names), tuple(polygons), margin, ", ".join(sources),
                        options.line_width_m, options.point_radius_m,
                        options.simplify_tolerance_m, options.area, query_range,
-                       warnings), origin
+                       warnings, tuple(channels)), origin
 
 
 def _geojson_options(sec: Section, margin_m: float) -> GeoJsonOptions:
@@ -626,6 +648,12 @@ def _filter_params_cls() -> type:
     return OwnShipFilterParams
 
 
+def _channel_params_cls() -> type:
+    from papf_companion.planning.channel import ChannelParams
+
+    return ChannelParams
+
+
 def _contact_params_cls() -> type:
     from papf_companion.estimation.contacts import ContactParams
 
@@ -682,6 +710,8 @@ def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceC
         logs=_logs(top.section("logs", required=False), base),
         source=file,
         nmea=_nmea(top.section("contacts", required=False)),
+        channels=_overrides(top.section("channels", required=False), _channel_params_cls(),
+                            "channels"),
     )
     top.done(known=("name", "description"))
     _check_consistency(cfg, top)
@@ -730,3 +760,13 @@ def chart_obstacles(cfg: ServiceConfig, margin_m: float | None = None) -> Any:
     m = cfg.chart.margin_m if margin_m is None else margin_m
     polys = [p.buffer(m, join_style="mitre") if m > 0 else p for p in cfg.chart.polygons]
     return ObstacleSet.from_geometries(polys, cfg.chart.names)
+
+
+def channel_set(cfg: ServiceConfig) -> Any:
+    """The charted channels with the `channels:` parameters, for the planner
+    (planning.channel.ChannelSet), or None when the chart marks none."""
+    from papf_companion.planning.channel import ChannelParams, ChannelSet
+
+    if not cfg.chart.channels:
+        return None
+    return ChannelSet(cfg.chart.channels, ChannelParams(**cfg.channels))

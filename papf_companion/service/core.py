@@ -52,7 +52,7 @@ from papf_companion.operator.mission_watch import MissionWatch
 from papf_companion.planning import Goal
 from papf_companion.planning.moving import MovingParams
 from papf_companion.planning.obstacles import ObstacleSet
-from papf_companion.service.config import ServiceConfig, chart_obstacles
+from papf_companion.service.config import ServiceConfig, channel_set, chart_obstacles
 from papf_companion.service.cycle import (
     CauseCheck,
     CauseContext,
@@ -123,7 +123,7 @@ class GuidanceCore:
                                  static_raw, margin_m=cfg.chart.margin_m,
                                  max_heading_lag_rad=g.max_heading_lag_rad, cpu_time=cpu_time,
                                  chart_query=self._chart_query(static, static_raw),
-                                 hull=cfg.hull)
+                                 hull=cfg.hull, channels=channel_set(cfg))
         self.goals = GoalKeeper(static, cfg.planner.goal_clearance_m)
         self.status = ServiceStatus(shadow=shadow)
         self.setup = GoalSetup(cfg, self.out, self.sensing, self.goals, self.steering,

@@ -25,7 +25,7 @@ def plan_record(out: PlannerOutput, x_m: float, y_m: float,
                 encounters: Sequence[Encounter]) -> dict[str, Any]:
     """The `plan` event's fields: the command, the headings, the force terms (ENU, summed
     over obstacles) and the encounters, at the estimate (x_m, y_m) planned from."""
-    return {
+    record = {
         "status": out.status.value,
         "reason": out.reason,
         "heading_deg": round(math.degrees(out.heading_enu_rad), 2),
@@ -44,3 +44,9 @@ def plan_record(out: PlannerOutput, x_m: float, y_m: float,
                         "tcpa_s": round(e.tcpa_s, 1), "active": e.active}
                        for e in encounters],
     }
+    ch = out.channel
+    if ch.channel:  # rule 9 in force: where we are across it, and what it asked
+        record["channel"] = {"name": ch.channel, "lateral_m": round(ch.lateral_m, 2),
+                             "target_m": round(ch.lane_m, 2), "speed_cap_mps": ch.speed_cap_mps,
+                             "margins_m": dict(ch.margins_m), "waiting": ch.waiting}
+    return record
