@@ -18,7 +18,9 @@ boat is in one (or within `approach_m` of an end, heading in), three things chan
   chart margin (or the channel's edge). When the vessel's full margin does not fit there, we
   slow to `meeting_speed_mps` (the meeting moves toward us, maybe to wider water); if it still
   does not fit, the vessel margin is reduced, never below `min_vessel_margin_m`, and reported;
-  if even that does not fit we wait (speed 0; a vessel overtaken is followed at its speed).
+  if even that does not fit we wait (speed 0). A vessel we would overtake where its full
+  margin does not fit anywhere we would be alongside it is followed at its speed instead
+  (slowing only delays the passing place; rule 9(e)): we overtake once the stretch has room.
   The chart's outlines and margin are never reduced.
 
 Pure: shapely and floats, no I/O, no clock.
@@ -40,6 +42,7 @@ _DS_M = 1.0  # the tangent is taken over this much centreline either side
 LANE_SLACK_M = 2.0  # the lane target stays this far outside a margin or grown outline
 VESSEL_RANGE_M = LANE_SLACK_M  # a channel vessel's field reaches this far beyond its margin
 MIN_GAP_M = 4.0  # a gap across the channel narrower than this is not aimed for
+OVERTAKE_STEP_M = 5.0  # the room for an overtaking is measured every this along its stretch
 MIN_BANK_RANGE_M = 3.0  # the chart outlines' repulsive range in a channel is at least this
 
 
@@ -308,9 +311,21 @@ def channel_advice(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: fl
             return _bank_m(fm, max(edge, -half_w), half_w, obstacles)
 
         bank = bank_at(own_along)
+        if m.overtaking:  # the whole stretch we would be alongside it in, not one section
+            reach = own_along * m.t_s + 2.0 * (c.half_diagonal_m + full)
+            steps = max(1, math.ceil(reach / OVERTAKE_STEP_M))
+            bank = min(_bank_m(_frame(line, s_own + way * reach * k / steps, way),
+                               max(edge, -half_w), half_w, obstacles)
+                       for k in range(steps + 1))
         if bank - edge >= full + LANE_SLACK_M:
             target = max(target, min(edge + full + LANE_SLACK_M, bank - LANE_SLACK_M))
             continue  # the full margin fits at the meeting place: be outside it by then
+        if m.overtaking:  # slowing only delays the passing place: follow until it fits
+            waiting = True
+            cap = max(0.0, m.along_mps) if cap is None else min(cap, max(0.0, m.along_mps))
+            notes.append(f"not overtaking {c.contact_id} here: its {full:.0f} m margin does "
+                         f"not fit beside it ({bank - edge - LANE_SLACK_M:.1f} m); following")
+            continue
         slow = min(p.meeting_speed_mps, own_along)
         bank_s = bank_at(slow)
         cap = slow if cap is None else min(cap, slow)
@@ -329,15 +344,9 @@ def channel_advice(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: fl
             continue
         margins.append((c.contact_id, p.min_vessel_margin_m))
         target = max(target, max(bank, bank_s) - LANE_SLACK_M)
-        waiting = True
-        if m.overtaking:
-            cap = min(cap, max(0.0, m.along_mps))
-            notes.append(f"not overtaking {c.contact_id}: {fits:.1f} m beside it, below "
-                         f"the {p.min_vessel_margin_m:.0f} m minimum; following")
-        else:
-            cap = 0.0
-            notes.append(f"waiting for {c.contact_id}: {fits:.1f} m beside it, below the "
-                         f"{p.min_vessel_margin_m:.0f} m minimum")
+        waiting, cap = True, 0.0
+        notes.append(f"waiting for {c.contact_id}: {fits:.1f} m beside it, below the "
+                     f"{p.min_vessel_margin_m:.0f} m minimum")
     lane_goal = None
     # Far off the target the virtual goal is further ahead (at most ~18 deg off the axis),
     # so the boat slants across instead of turning square onto a bank's corner.
@@ -392,6 +401,18 @@ def _free_offset(line: LineString, s_from: float, s_to: float, f: _Frame, target
     starboard = [(a, b) for a, b in spans if b > 0.0] or spans
     a, b = min(starboard, key=lambda ab: min(abs(ab[0] - target_m), abs(ab[1] - target_m)))
     return min(max(target_m, a + 0.5), b - 0.5)  # the spans already keep the slack
+
+
+def lateral_offset_m(channel: Channel, x_m: float, y_m: float, heading_enu_rad: float
+                     ) -> float | None:
+    """Our offset from the centreline (+ = our starboard side, for the way we are heading
+    along it), or None outside the channel: the measure of rule 9 in the suites and tests."""
+    q = Point(x_m, y_m)
+    if not channel.polygon.contains(q):
+        return None
+    f = _frame(channel.line, channel.line.project(q), 1)
+    way = 1 if math.cos(heading_enu_rad) * f.tx + math.sin(heading_enu_rad) * f.ty >= 0 else -1
+    return _frame(channel.line, f.s_m, way).lateral(x_m, y_m)
 
 
 def with_margins(moving: ObstacleSet, advice: ChannelAdvice, full_margin_m: float

@@ -96,7 +96,8 @@ def summary_markdown(title: str, rows: Sequence[Mapping[str, Any]],
                      f"{r.get('near_misses') or 0} | {r.get('colregs_fail') or 0} | {why} |")
     lines += ["", "## Every run", "",
               "| run | situation | status | time s (straight) | path m (straight) | min vessel m "
-              "| min static m | first action | COLREGs |", "|---|---|---|---|---|---|---|---|---|"]
+              "| min static m | starboard in channel | first action | COLREGs |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         first = "" if r.get("first_action_t_s") in (None, "") else (
             f"{_num(r['first_action_t_s'], '.0f')} s at {_num(r['first_action_range_m'], '.0f')}"
@@ -109,7 +110,8 @@ def summary_markdown(title: str, rows: Sequence[Mapping[str, Any]],
             f"| {r['run']} | {r['situation']} | {r['status']} | {_num(r.get('time_s'), '.0f')} "
             f"({_num(r.get('straight_time_s'), '.0f')}) | {_num(r.get('path_m'), '.0f')} "
             f"({_num(r.get('straight_m'), '.0f')}) | {_num(r.get('min_vessel_m'), '.2f')} | "
-            f"{_num(r.get('min_static_m'), '.2f')} | {first} | {verdicts} |")
+            f"{_num(r.get('min_static_m'), '.2f')} | {_num(r.get('channel_starboard'), '.0%')} "
+            f"| {first} | {verdicts} |")
     lines += ["", "Distances are hull to hull (own hull rectangle to each vessel's AIS hull "
               "rectangle and each obstacle's outline) from the simulator's truth; ranges at "
               "first action are centre to centre. See docs/suites.md for how each COLREGs "

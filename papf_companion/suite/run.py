@@ -109,7 +109,8 @@ def _run(task: RunTask, out: Path, wall0: float) -> dict[str, Any]:
     if not task.keep_tlogs:
         (out / "vehicle.tlog").unlink(missing_ok=True)
     row, encounters = score_run(spec.name, spec.situation, params_label(spec), summary, states,
-                                cfg.planner.cruise_speed_mps, task.colregs, wall_s)
+                                cfg.planner.cruise_speed_mps, task.colregs, wall_s,
+                                cfg.chart.channels)
     (out / "score.json").write_text(json.dumps({"row": row, "encounters": encounters},
                                                indent=2) + "\n")
     return {"row": row, "encounters": encounters}

@@ -20,7 +20,7 @@ ROW_FIELDS = (
     "near_misses", "min_vessel_m", "min_vessel_t_s", "min_static_m", "time_s",
     "straight_time_s", "path_m", "straight_m", "path_ratio", "encounters", "colregs_pass",
     "colregs_fail", "first_action_t_s", "first_action_range_m", "vessel_cpa",
-    "colregs_verdicts", "failure", "sim_s", "wall_s",
+    "colregs_verdicts", "failure", "sim_s", "wall_s", "channel_starboard",
 )
 ENCOUNTER_FIELDS = (
     "run", "situation_of_run", "mmsi", "name", "situation", "rule", "start_t_s",
@@ -40,10 +40,34 @@ def straight_m(start: tuple[float, float], goals: Sequence[Mapping[str, float]])
     return total
 
 
+def channel_starboard(states: Sequence[Mapping[str, Any]], channels: Sequence[Any],
+                      under_way_mps: float = 0.3) -> float | None:
+    """The fraction of the truth states under way inside a channel (planning.channel.Channel)
+    in which the own ship was on the starboard side of its centreline (rule 9), or None when
+    it never was in one."""
+    from papf_companion.planning.channel import lateral_offset_m
+
+    inside = starboard = 0
+    for s in states:
+        own = s["own"]
+        if own.get("speed_mps", 0.0) < under_way_mps:
+            continue
+        heading = math.radians(90.0 - own["heading_deg"])
+        for ch in channels:
+            lateral = lateral_offset_m(ch, own["x_m"], own["y_m"], heading)
+            if lateral is not None:
+                inside += 1
+                starboard += lateral > 0.0
+                break
+    return round(starboard / inside, 3) if inside else None
+
+
 def score_run(name: str, situation: str, params: str, summary: Mapping[str, Any],
               states: Sequence[Mapping[str, Any]], cruise_mps: float,
-              th: ColregsThresholds, wall_s: float) -> tuple[dict[str, Any], list[dict]]:
-    """The results row and the encounter rows of one finished run."""
+              th: ColregsThresholds, wall_s: float, channels: Sequence[Any] = ()
+              ) -> tuple[dict[str, Any], list[dict]]:
+    """The results row and the encounter rows of one finished run (`channels`: the charted
+    channels, for the share of the time in them spent on the starboard side)."""
     approaches = summary.get("closest_approaches", {})
     vessels = {k: a for k, a in approaches.items() if k.startswith("vessel:")}
     statics = [a["distance_m"] for k, a in approaches.items() if k.startswith("obstacle:")]
@@ -91,6 +115,7 @@ def score_run(name: str, situation: str, params: str, summary: Mapping[str, Any]
                                       for e in encounters),
         "failure": "; ".join(failure),
         "sim_s": summary["time_s"], "wall_s": round(wall_s, 2),
+        "channel_starboard": channel_starboard(states, channels) if channels else None,
     }
     return row, encounters
 
