@@ -23,12 +23,8 @@ import numpy as np
 
 from papf_companion.planning import fields
 from papf_companion.planning.angles import wrap_pi
-from papf_companion.planning.channel import (
-    ChannelAdvice,
-    ChannelSet,
-    channel_advice,
-    with_margins,
-)
+from papf_companion.planning.channel import ChannelAdvice, ChannelSet, with_margins
+from papf_companion.planning.lanes import channel_advice
 from papf_companion.planning.limits import (
     SpeedBand,
     angle_limit,

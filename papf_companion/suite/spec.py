@@ -243,6 +243,13 @@ def _check_scenario(f: Fields, name: str, scen: dict[str, Any]) -> None:
         scenario_from_dict(scen, source=source)
     except ScenarioError as exc:
         raise ConfigError(f.file, f"run {name}", str(exc).removeprefix(source + ": ")) from None
+    if scen.get("channels") is not None:  # the companion's, which the simulator ignores
+        from papf_companion.chart.yamlchart import parse_channels
+        from papf_companion.geodesy import LocalFrame
+
+        home = scen["home"]
+        parse_channels(scen["channels"], f"run {name}.channels", f.file, {},
+                       LocalFrame(home["lat_deg"], home["lon_deg"]))
     task = scen.get("task") or {}
     goals = task.get("goals") if isinstance(task, dict) else None
     if not goals:

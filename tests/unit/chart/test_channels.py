@@ -152,3 +152,20 @@ def test_without_channels_the_planner_gets_none(tmp_path: Path) -> None:
     path.write_text(yaml.safe_dump({"origin": {"lat_deg": 54.35, "lon_deg": 10.17},
                                     "goals": {"waypoints": [{"x_m": 0, "y_m": 800}]}}))
     assert channel_set(load_service_config(path)) is None
+
+
+def test_a_suite_with_a_bad_channel_stops_before_anything_runs(tmp_path: Path) -> None:
+    from papf_companion.suite.spec import load_suite
+
+    service = Path(__file__).resolve().parents[3] / "config" / "service.yaml"
+    path = tmp_path / "suite.yaml"
+    path.write_text(yaml.safe_dump({
+        "name": "bad", "service_config": str(service),
+        "defaults": {"home": HOME},
+        "scenarios": [{"name": "x", "scenario": {
+            "start": {"x_m": 0.0, "y_m": -40.0},
+            "channels": [{"name": "c", "centreline": [[0, 0], [0, 700]]}],
+            "task": {"goals": [{"x_m": 0.0, "y_m": 760.0}]}}}]}))
+    with pytest.raises(ConfigError) as err:
+        load_suite(path)
+    assert err.value.key == "run x.channels[0].width_m"

@@ -27,9 +27,9 @@ from papf_companion.planning.channel import (
     Channel,
     ChannelParams,
     ChannelSet,
-    channel_advice,
     lateral_offset_m,
 )
+from papf_companion.planning.lanes import channel_advice
 from papf_companion.planning.moving import MovingParams, moving_obstacles
 
 CHART_MARGIN_M = 3.0
