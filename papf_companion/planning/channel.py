@@ -10,8 +10,8 @@ boat is in one (or within `approach_m` of an end, heading in), three things chan
   with the goal distance, d^n) from pushing the boat back onto the centreline, and the
   outlines repel only across the water between the target and the bank beside it. Within
   `lookahead_m` of the goal (along the channel) the real goal is used.
-* **Channel traffic.** A vessel in the channel (or entering it within `meet_tcpa_s`) moving
-  along it (within `along_deg` of its axis) is met in the lanes, port to port, not by the
+* **Channel traffic.** A vessel in the channel moving along it (within `along_deg` of its
+  axis) is met in the lanes, port to port, not by the
   open-water give-way manoeuvre (whose alterations of 30 degrees or more do not fit between
   banks): the seamanship layer is not asked about it. The other vessels (crossing the
   channel, say) stay with that layer.

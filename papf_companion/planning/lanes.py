@@ -74,10 +74,8 @@ def _channel_traffic(traffic: Traffic | None, zone: Polygon, f: Frame, line: Lin
     handled, meetings = [], []
     for c in traffic.contacts:
         speed = c.speed_mps
-        if speed < traffic.params.slow_contact_mps or not any(
-                zone.contains(Point(c.x_m + c.vx_mps * t, c.y_m + c.vy_mps * t))
-                for t in (0.0, 0.5 * params.meet_tcpa_s, params.meet_tcpa_s)):
-            continue  # not in the channel, nor entering it in time
+        if speed < traffic.params.slow_contact_mps or not zone.contains(Point(c.x_m, c.y_m)):
+            continue  # outside the channel: the seamanship layer's
         s_v = line.project(Point(c.x_m, c.y_m))
         fv = frame_at(line, s_v, way)
         along = (c.vx_mps * fv.tx + c.vy_mps * fv.ty)
