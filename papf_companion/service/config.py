@@ -54,6 +54,7 @@ from papf_companion.service.settings.onboard import (
     NMEA_KEYS,
     LogsConfig,
     NmeaConfig,
+    channel_params_cls,
     contact_params_cls,
     filter_params_cls,
     moving_params_cls,
@@ -67,7 +68,7 @@ __all__ = [
     "COMMAND_KINDS", "ENGAGEMENTS", "GOAL_SOURCES", "GUIDANCE_MODES", "HOLD_CHOICES",
     "ChartConfig", "ClockConfig", "ConnectionConfig", "GoalsConfig", "GuidanceConfig",
     "KeepUpConfig", "LogsConfig", "NmeaConfig", "ServiceConfig", "TelemetryConfig", "Waypoint",
-    "chart_obstacles", "load_service_config", "waypoint_local",
+    "channel_set", "chart_obstacles", "load_service_config", "waypoint_local",
 ]
 
 
@@ -93,6 +94,8 @@ class ServiceConfig:
     logs: LogsConfig = field(default_factory=LogsConfig)
     source: str = ""
     nmea: NmeaConfig = field(default_factory=NmeaConfig)
+    channels: dict[str, float] = field(default_factory=dict)
+    """Overrides for the rule 9 parameters (planning.channel.ChannelParams field -> value)."""
 
 
 def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceConfig:
@@ -145,6 +148,8 @@ def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceC
         logs=parse_logs(top.section("logs", required=False), base),
         source=file,
         nmea=parse_nmea(top.section("contacts", required=False)),
+        channels=parse_overrides(top.section("channels", required=False),
+                                 channel_params_cls(), "channels"),
     )
     top.done(known=("name", "description"))
     _check_consistency(cfg, top)
@@ -186,3 +191,13 @@ def chart_obstacles(cfg: ServiceConfig, margin_m: float | None = None) -> Any:
     m = cfg.chart.margin_m if margin_m is None else margin_m
     polys = [p.buffer(m, join_style="mitre") if m > 0 else p for p in cfg.chart.polygons]
     return ObstacleSet.from_geometries(polys, cfg.chart.names)
+
+
+def channel_set(cfg: ServiceConfig) -> Any:
+    """The charted channels with the `channels:` parameters, for the planner
+    (planning.channel.ChannelSet), or None when the chart marks none."""
+    from papf_companion.planning.channel import ChannelParams, ChannelSet
+
+    if not cfg.chart.channels:
+        return None
+    return ChannelSet(cfg.chart.channels, ChannelParams(**cfg.channels))

@@ -6,10 +6,12 @@ over through WGS84, so a chart and a config written about different homes still 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from shapely.geometry import Polygon
 
@@ -38,6 +40,8 @@ class ChartConfig:
     """Obstacles within this of the boat are planned on (None: planner_range_m(planner))."""
     warnings: tuple[str, ...] = ()
     """What the chart reader repaired (invalid outlines, filled holes)."""
+    channels: tuple[Any, ...] = ()
+    """Narrow channels (planning.channel.Channel) from the chart and `chart.channels`."""
 
 
 def parse_chart(sec: Section | None, origin: tuple[float, float] | None, base: Path,
@@ -61,6 +65,7 @@ def parse_chart(sec: Section | None, origin: tuple[float, float] | None, base: P
     polygons: list[Polygon] = []
     sources: list[str] = []
     warnings: tuple[str, ...] = ()
+    channels: list[Any] = []
     if sec.has("file"):
         rel = sec.text("file")
         path = (base / rel) if not Path(rel).is_absolute() else Path(rel)
@@ -84,6 +89,11 @@ def parse_chart(sec: Section | None, origin: tuple[float, float] | None, base: P
                 poly = Polygon(ring)
             names.append(name)
             polygons.append(poly)
+        for ch in chart.channels:
+            if not same:
+                ch = dataclasses.replace(ch, centreline=tuple(
+                    ours.to_local(*theirs.to_geodetic(x, y)) for x, y in ch.centreline))
+            channels.append(ch)
     if sec.has("obstacles"):
         if origin is None:
             sec.fail("obstacles", "needs an origin for its local coordinates",
@@ -93,6 +103,18 @@ def parse_chart(sec: Section | None, origin: tuple[float, float] | None, base: P
                                           LocalFrame(*origin)):
             names.append(name)
             polygons.append(poly)
+    if sec.has("channels"):
+        from papf_companion.chart.yamlchart import parse_channels
+
+        if origin is None:
+            sec.fail("channels", "needs an origin for its local coordinates",
+                     "add `origin: {lat_deg, lon_deg}` at the top level or a `chart.file`")
+        channels += parse_channels(sec.raw("channels"), sec.key_path("channels"), file, lines,
+                                   LocalFrame(*origin))
+    twice = sorted({c.name for c in channels if [d.name for d in channels].count(c.name) > 1})
+    if twice:
+        sec.fail("channels", f"channel name {twice[0]!r} appears twice",
+                 "give every channel a unique name")
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:
         sec.fail("obstacles", f"obstacle name {dupes[0]!r} appears twice",
@@ -101,7 +123,7 @@ def parse_chart(sec: Section | None, origin: tuple[float, float] | None, base: P
     return ChartConfig(tuple(names), tuple(polygons), margin, ", ".join(sources),
                        options.line_width_m, options.point_radius_m,
                        options.simplify_tolerance_m, options.area, query_range,
-                       warnings), origin
+                       warnings, tuple(channels)), origin
 
 
 def geojson_options(sec: Section, margin_m: float) -> GeoJsonOptions:

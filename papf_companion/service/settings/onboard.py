@@ -139,6 +139,12 @@ def filter_params_cls() -> type:
     return OwnShipFilterParams
 
 
+def channel_params_cls() -> type:
+    from papf_companion.planning.channel import ChannelParams
+
+    return ChannelParams
+
+
 def contact_params_cls() -> type:
     from papf_companion.estimation.contacts import ContactParams
 
