@@ -94,7 +94,6 @@ OVER_THE_LIMIT = {
     "papf_companion/analysis/tlog.py": 512,
     "papf_companion/mavlink/transport.py": 497,
     "sitl_boat/sim.py": 491,
-    "papf_companion/service/app.py": 490,
     "papf_companion/analysis/figures.py": 430,
     "sitl_boat/autopilot/commands.py": 408,
     "papf_companion/analysis/timebase.py": 401,

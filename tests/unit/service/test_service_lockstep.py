@@ -19,7 +19,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from support.events import Events
 
-from papf_companion.service import app as app_module
+from papf_companion.service import connection as connection_module
 from papf_companion.service.app import EXIT_LINGER_S, CompanionService
 from papf_companion.service.config import load_service_config
 
@@ -223,7 +223,7 @@ class FakeTransport:
 
     async def recv(self) -> bytes:
         self.stop.set()
-        raise app_module.LinkClosed("peer closed")
+        raise connection_module.LinkClosed("peer closed")
 
     async def close(self) -> None:
         pass
@@ -240,7 +240,7 @@ def test_joining_on_connect_only_in_lockstep(tmp_path: Path, monkeypatch: pytest
     async def connect(endpoint: Any, stop_event: asyncio.Event, **_: Any) -> Any:
         return FakeTransport(stop)
 
-    monkeypatch.setattr(app_module, "connect_with_retry", connect)
+    monkeypatch.setattr(connection_module, "connect_with_retry", connect)
     asyncio.run(asyncio.wait_for(svc.io_loop(stop), 5.0))
     requests = [m for m in answers(sent) if m.tc1 == 0]
     if joins:
