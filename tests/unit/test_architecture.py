@@ -46,7 +46,7 @@ def test_the_guidance_core_does_no_io_and_reads_no_clock() -> None:
 
 def test_the_lower_layers_never_import_the_service_or_guidance() -> None:
     for layer in ("planning", "mavlink", "estimation"):
-        for path in (PKG / layer).glob("*.py"):
+        for path in (PKG / layer).rglob("*.py"):
             bad = sorted(m for m in imports(path)
                          if m.startswith(("papf_companion.service", "papf_companion.guidance")))
             assert not bad, f"{path.relative_to(ROOT)} imports {bad}"
@@ -92,7 +92,6 @@ OVER_THE_LIMIT = {
     "papf_companion/planning/moving.py": 571,
     "papf_companion/planning/planner.py": 535,
     "papf_companion/analysis/tlog.py": 512,
-    "papf_companion/mavlink/transport.py": 497,
     "sitl_boat/sim.py": 491,
     "papf_companion/analysis/figures.py": 430,
     "sitl_boat/autopilot/commands.py": 408,

@@ -1,4 +1,5 @@
-"""The layer's shape: pure cores, one I/O module, nothing from the simulator or mavutil."""
+"""The layer's shape: pure cores, one I/O package (transport/), nothing from the simulator or
+mavutil."""
 
 from __future__ import annotations
 
@@ -24,17 +25,19 @@ def _imports(path: Path) -> set[str]:
 
 
 MODULES = sorted(PACKAGE.glob("*.py"))
+TRANSPORT = sorted((PACKAGE / "transport").glob("*.py"))
+"""The link I/O: a package of its own (one module per kind of link)."""
 
 
-@pytest.mark.parametrize("path", MODULES, ids=lambda p: p.name)
+@pytest.mark.parametrize("path", MODULES + TRANSPORT,
+                         ids=lambda p: str(p.relative_to(PACKAGE)))
 def test_no_simulator_no_mavutil(path: Path) -> None:
     imports = _imports(path)
     assert not any(name.split(".")[0] == "sitl_boat" for name in imports)
     assert not any("mavutil" in name for name in imports)
 
 
-@pytest.mark.parametrize("path", [p for p in MODULES if p.name != "transport.py"],
-                         ids=lambda p: p.name)
+@pytest.mark.parametrize("path", MODULES, ids=lambda p: p.name)
 def test_only_transport_does_link_io_and_nothing_reads_a_clock(path: Path) -> None:
     roots = {name.split(".")[0] for name in _imports(path)}
     assert not roots & IO_MODULES
@@ -42,5 +45,6 @@ def test_only_transport_does_link_io_and_nothing_reads_a_clock(path: Path) -> No
 
 
 def test_the_package_has_the_expected_modules() -> None:
-    assert {p.stem for p in MODULES} >= {"urls", "codec", "messages", "events", "vehicle",
-                                         "mission", "transport", "tlog"}
+    parts = {p.stem for p in MODULES} | ({"transport"} if TRANSPORT else set())
+    assert parts >= {"urls", "codec", "messages", "events", "vehicle", "mission", "transport",
+                     "tlog"}
