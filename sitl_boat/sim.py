@@ -8,167 +8,50 @@ connected, in every pacing mode, as ArduPilot's SITL waits for a client on SERIA
 boots: a client always sees the whole boot (INITIALISING, GPS lock, EKF settle). With an
 ``--out`` configured the clock starts at once, since a fixed UDP destination never announces
 itself.
+
+The parts: the run's options and SIM_ parameters (sitl_boat.options), one frame without I/O
+(sitl_boat.stepper), the output side (sitl_boat.sending); this module is the loop and its
+input.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import signal
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
-
-from sitl_boat.autopilot import Autopilot, MavCodec, Outgoing
+from sitl_boat.autopilot import Autopilot, MavCodec
 from sitl_boat.autopilot.estimate import DEFAULT_EKF_SETTLE_S
 from sitl_boat.autopilot.ids import COMPID, SYSID
-from sitl_boat.autopilot.params import ParamSpec, ParamType
 from sitl_boat.clock import FrameClock
-from sitl_boat.link import Endpoint, LinkHub, TcpLink
-from sitl_boat.lockstep import DEFAULT_TIMEOUT_S, Lockstep
+from sitl_boat.link import LinkHub
+from sitl_boat.lockstep import Lockstep
+from sitl_boat.options import (
+    BOOT_TIME_MAX_S,
+    DEFAULT_PHYSICS_HZ,
+    SimOptions,
+    apply_sim_overrides,
+    sim_param_specs,
+)
 from sitl_boat.routing import Router
 from sitl_boat.scenario import Scenario
+from sitl_boat.sending import SendingMixin
 from sitl_boat.signing import VehicleSigning
+from sitl_boat.stepper import AIS_POLL_PERIOD_S, Stepper
 from sitl_boat.tlog import TlogWriter
 from sitl_boat.world import World
 
-DEFAULT_PHYSICS_HZ = 50.0
-AIS_POLL_PERIOD_S = 0.1
-BOOT_TIME_MAX_S = 3600.0
 IDLE_POLL_FRAMES = 5
 """Lockstep: with no answer owed, input is looked for every this many frames."""
 
-
-@dataclass
-class SimOptions:
-    """Run-time options (the CLI's flags)."""
-
-    listens: list[Endpoint] = field(default_factory=lambda: [Endpoint("tcp", "127.0.0.1",
-                                                                      5760)])
-    outs: list[Endpoint] = field(default_factory=list)
-    speedup: float | None = 1.0
-    """Simulated seconds per wall second; None = lockstep."""
-    duration_s: float | None = None
-    seed: int | None = None
-    truth_path: Path | None = None
-    tlog_path: Path | None = None
-    physics_hz: float = DEFAULT_PHYSICS_HZ
-    epoch_unix_s: float | None = None
-    lockstep_timeout_s: float = DEFAULT_TIMEOUT_S
-    """Lockstep: wall seconds a joined client may take to answer before the sim goes on."""
-    nmea_out: Endpoint | None = None
-    """Also send the AIS receiver's traffic as NMEA AIVDM to this UDP address."""
-    state_path: Path | None = None
-    """What survives a restart (the MAVLink signing key and timestamp), as JSON."""
+__all__ = ["AIS_POLL_PERIOD_S", "BOOT_TIME_MAX_S", "DEFAULT_PHYSICS_HZ", "IDLE_POLL_FRAMES",
+           "SimOptions", "Simulation", "Stepper", "apply_sim_overrides", "sim_param_specs"]
 
 
-def sim_param_specs(scenario: Scenario, options: SimOptions, settle_s: float,
-                    seed: int) -> list[ParamSpec]:
-    """The simulator's own SIM_ parameters.
-
-    SIM_SPEEDUP, SIM_GPS_LOCK_S and SIM_EKF_SETTLE_S may be changed with PARAM_SET; the two
-    boot times only matter until the GPS has its first fix / the estimate is good.
-    """
-    speedup = options.speedup if options.speedup is not None else 0.0
-    return [
-        ParamSpec("SIM_SPEEDUP", ParamType.REAL32, speedup, minimum=0.0, maximum=10000.0,
-                  read_only=options.speedup is None,
-                  doc="simulated s per wall s; 0 = lockstep (read-only then)"),
-        ParamSpec("SIM_RATE_HZ", ParamType.REAL32, options.physics_hz, read_only=True,
-                  doc="physics frames per simulated second"),
-        ParamSpec("SIM_GPS_LOCK_S", ParamType.REAL32, scenario.sensors.gps_lock_time_s,
-                  minimum=0.0, maximum=BOOT_TIME_MAX_S,
-                  doc="simulated s from boot to a 3-D GPS fix"),
-        ParamSpec("SIM_GPS_RATE_HZ", ParamType.REAL32, scenario.sensors.gps_rate_hz,
-                  read_only=True),
-        ParamSpec("SIM_EKF_SETTLE_S", ParamType.REAL32, settle_s, minimum=0.0,
-                  maximum=BOOT_TIME_MAX_S,
-                  doc="s of 3-D fix before the position estimate is good"),
-        ParamSpec("SIM_SEED", ParamType.INT32, float(seed), read_only=True),
-        ParamSpec("SIM_TRAFFIC_N", ParamType.INT16, float(len(scenario.traffic)),
-                  read_only=True, doc="number of traffic vessels"),
-    ]
-
-
-_SCENARIO_SIM_KEYS = {"SIM_SPEEDUP", "SIM_RATE_HZ", "SIM_GPS_LOCK_S", "SIM_GPS_RATE_HZ",
-                      "SIM_EKF_SETTLE_S"}
-
-
-def apply_sim_overrides(scenario: Scenario, options: SimOptions,
-                        speedup_from_cli: bool) -> tuple[Scenario, SimOptions, float]:
-    """Scenario ``params`` may set SIM_ values that shape the world; fold them in first."""
-    params = dict(scenario.params)
-    sensors = scenario.sensors
-    settle = DEFAULT_EKF_SETTLE_S
-    if "SIM_GPS_LOCK_S" in params:
-        sensors = dataclasses.replace(sensors, gps_lock_time_s=float(params["SIM_GPS_LOCK_S"]))
-    if "SIM_GPS_RATE_HZ" in params:
-        sensors = dataclasses.replace(sensors, gps_rate_hz=float(params["SIM_GPS_RATE_HZ"]))
-    if "SIM_EKF_SETTLE_S" in params:
-        settle = float(params["SIM_EKF_SETTLE_S"])
-    if "SIM_RATE_HZ" in params:
-        options = dataclasses.replace(options, physics_hz=float(params["SIM_RATE_HZ"]))
-    if "SIM_SPEEDUP" in params and not speedup_from_cli:
-        value = float(params["SIM_SPEEDUP"])
-        options = dataclasses.replace(options, speedup=value if value > 0 else None)
-    rest = {k: v for k, v in params.items() if k not in _SCENARIO_SIM_KEYS}
-    scenario = dataclasses.replace(scenario, sensors=sensors, params=rest)
-    return scenario, options, settle
-
-
-class Stepper:
-    """World + autopilot advanced together, one physics frame at a time, without any I/O.
-
-    ``frame()`` returns the messages the autopilot queued during the frame; the Simulation
-    sends them, tests read them.
-    """
-
-    def __init__(self, world: World, autopilot: Autopilot, dt_s: float) -> None:
-        self.world = world
-        self.autopilot = autopilot
-        self.dt_s = dt_s
-        self._last_gps_time: float | None = None
-        self._next_ais_s = 0.0
-        self.on_ais: Callable[[list[Any], float], None] | None = None
-        """Also given every batch of AIS reports (the NMEA output)."""
-        autopilot.params.subscribe(self._on_param)
-
-    def _on_param(self, name: str, value: float) -> None:
-        """SIM_GPS_LOCK_S moves the world's GPS lock (only while it has not locked yet)."""
-        if name == "SIM_GPS_LOCK_S":
-            self.world.set_gps_lock_time(value)
-
-    @property
-    def time_s(self) -> float:
-        return self.world.time_s
-
-    def frame(self) -> list[Outgoing]:
-        """Sensors -> autopilot -> world for one frame; the autopilot's output."""
-        world, ap = self.world, self.autopilot
-        now = world.time_s
-        gps = world.gps()
-        new_gps = gps if gps.time_s != self._last_gps_time else None
-        self._last_gps_time = gps.time_s
-        ap.update_sensors(now, world.compass_heading_rad(), world.state.yaw_rate_radps,
-                          new_gps, throttle=world.actuators.throttle)
-        if now >= self._next_ais_s:
-            self._next_ais_s = now + AIS_POLL_PERIOD_S
-            reports = world.ais_reports()
-            ap.ingest_ais(reports, now)
-            if reports and self.on_ais is not None:
-                self.on_ais(reports, now)
-        target = ap.step(now)
-        out = ap.take_outgoing()
-        world.step(target, self.dt_s)
-        return out
-
-
-class Simulation:
+class Simulation(SendingMixin):
     """Owns the world, the autopilot, the links, the clock and the logs of one run."""
 
     def __init__(self, scenario: Scenario, options: SimOptions, ekf_settle_s: float =
@@ -395,85 +278,6 @@ class Simulation:
             self._send(out)
         self.clock.advance()
         self.frames += 1
-
-    def _flush(self) -> None:
-        out = self.autopilot.take_outgoing()
-        if out:
-            self._send(out)
-
-    def _send(self, out: list[Outgoing]) -> None:
-        """Pack and send each message; one that cannot be packed is counted and dropped.
-
-        What goes to one TCP client is sent in one write (a frame's telemetry, then the
-        lockstep request): one wake-up of the reader instead of one per message.
-        """
-        links = self.hub.links
-        tlog = self.tlog
-        stamp = self.epoch_unix_s + self.world.time_s
-        reached: set[int] = set()
-        batches: dict[int, bytearray] = {}
-        for item in out:
-            first: bytes | None = None
-            failed = False
-            targets = list(links.items()) if item.link is None else \
-                [(item.link, links[item.link])] if item.link in links else []
-            for link_id, link in targets:
-                data = link.codec.try_encode(item.msg)
-                if data is None:
-                    failed = True
-                    break
-                if isinstance(link, TcpLink):
-                    batches.setdefault(link_id, bytearray()).extend(data)
-                else:
-                    link.send(data)
-                reached.add(link_id)
-                if first is None:
-                    first = data
-            if not failed and first is None and tlog is not None:
-                first = self._tlog_codec.try_encode(item.msg)
-                failed = first is None
-            if failed:
-                self._encode_failed(item.msg)
-                continue
-            if tlog is not None and first is not None:
-                tlog.write(stamp, first)
-        if self.lockstep is not None:
-            self._request_answers(reached, stamp, batches)
-        for link_id, buf in batches.items():
-            link = links.get(link_id)
-            if link is not None:
-                link.send(bytes(buf))
-
-    def _request_answers(self, reached: set[int], stamp: float,
-                         batches: dict[int, bytearray]) -> None:
-        """End what each joined client was just sent with a TIMESYNC request to answer."""
-        ls = self.lockstep
-        assert ls is not None
-        for link_id in sorted(reached):
-            link = self.hub.links.get(link_id)
-            if link is None or link_id not in ls.clients:
-                continue
-            token = ls.token(self.autopilot.now_s)
-            data = link.codec.try_encode(mavlink.MAVLink_timesync_message(0, token))
-            if data is None:
-                continue
-            if link_id in batches:
-                batches[link_id].extend(data)
-            else:
-                link.send(data)
-            ls.sent(link_id, token, time.monotonic())
-            if self.tlog is not None:
-                self.tlog.write(stamp, data)
-
-    def _encode_failed(self, msg: Any) -> None:
-        """Count a message that could not be packed; say so once per message type."""
-        counters = self.autopilot.counters
-        counters.encode_failed += 1
-        name = msg.get_type()
-        if name not in self._encode_warned:
-            self._encode_warned.add(name)
-            print(f"sitl-boat: warning: dropped a {name} that could not be packed "
-                  f"(counted in counters.encode_failed)", file=sys.stderr, flush=True)
 
     def shutdown(self) -> None:
         """Flush and close links and logs; write the truth log."""

@@ -92,7 +92,6 @@ OVER_THE_LIMIT = {
     "papf_companion/planning/moving.py": 571,
     "papf_companion/planning/planner.py": 535,
     "papf_companion/analysis/tlog.py": 512,
-    "sitl_boat/sim.py": 491,
     "papf_companion/analysis/figures.py": 430,
     "sitl_boat/autopilot/commands.py": 408,
     "papf_companion/analysis/timebase.py": 401,

@@ -20,7 +20,7 @@ from papf_companion.mavlink.vehicle import VehicleLink
 from sitl_boat.autopilot import Autopilot
 from sitl_boat.autopilot import MavCodec as SitlCodec
 from sitl_boat.scenario import SensorParams, default_scenario
-from sitl_boat.sim import Stepper
+from sitl_boat.stepper import Stepper
 from sitl_boat.world import World
 
 LINK = 1

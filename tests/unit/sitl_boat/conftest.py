@@ -20,7 +20,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from sitl_boat.autopilot import Autopilot, MavCodec, Mode
 from sitl_boat.autopilot.core import BOOT_INIT_S
 from sitl_boat.scenario import Scenario, SensorParams, default_scenario
-from sitl_boat.sim import Stepper
+from sitl_boat.stepper import Stepper
 from sitl_boat.world import World
 
 GCS_SYSID = 255
