@@ -9,8 +9,8 @@ boots: a client always sees the whole boot (INITIALISING, GPS lock, EKF settle).
 ``--out`` configured the clock starts at once, since a fixed UDP destination never announces
 itself.
 
-The parts: the run's options and SIM_ parameters (sitl_boat.options), one frame without I/O
-(sitl_boat.stepper), the output side (sitl_boat.sending); this module is the loop and its
+The parts: the run's options and SIM_ parameters (sitl_boat.sim_options), one frame without
+I/O (sitl_boat.stepper), the output side (sitl_boat.sending); this module is the loop and its
 input.
 """
 
@@ -29,17 +29,17 @@ from sitl_boat.autopilot.ids import COMPID, SYSID
 from sitl_boat.clock import FrameClock
 from sitl_boat.link import LinkHub
 from sitl_boat.lockstep import Lockstep
-from sitl_boat.options import (
+from sitl_boat.routing import Router
+from sitl_boat.scenario import Scenario
+from sitl_boat.sending import SendingMixin
+from sitl_boat.signing import VehicleSigning
+from sitl_boat.sim_options import (
     BOOT_TIME_MAX_S,
     DEFAULT_PHYSICS_HZ,
     SimOptions,
     apply_sim_overrides,
     sim_param_specs,
 )
-from sitl_boat.routing import Router
-from sitl_boat.scenario import Scenario
-from sitl_boat.sending import SendingMixin
-from sitl_boat.signing import VehicleSigning
 from sitl_boat.stepper import AIS_POLL_PERIOD_S, Stepper
 from sitl_boat.tlog import TlogWriter
 from sitl_boat.world import World
