@@ -86,6 +86,10 @@ def run(args: argparse.Namespace) -> int:
     """The `analyze` command; exit status 0, or 2 with one line on stderr for bad input."""
     painter = None
     if not args.no_figures:
+        # Numpy and the drawing modules (which import nothing else) are loaded before the
+        # drawing process is forked, so it shares them instead of importing them again.
+        import papf_companion.analysis.series_drawing
+        import papf_companion.analysis.track_drawing  # noqa: F401
         from papf_companion.analysis.painter import Painter
 
         painter = Painter()  # imports matplotlib on another core while the log is read
