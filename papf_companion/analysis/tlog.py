@@ -27,6 +27,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from papf_companion.analysis.decode import decode_frame
 from papf_companion.analysis.errors import LogError
 
 MAGIC_V1 = 0xFE
@@ -202,7 +203,7 @@ class _Reader:
         name = self.wanted.get(msg_id)
         if name is not None:
             try:
-                msg = self.decoder.decode(bytearray(frame))
+                msg = decode_frame(frame, msg_id, self.decoder)
             except mavlink.MAVError as exc:
                 self._bad(UNDECODABLE, str(exc.message))
                 return
@@ -299,18 +300,90 @@ class _Reader:
 
     def run(self) -> TlogScan:
         step, on_progress, n = self.step, self.on_progress, self.n
-        if on_progress is None:
-            while step():
-                pass
-        else:
-            frames = 0
-            while step():
-                frames += 1
-                if frames % PROGRESS_EVERY_FRAMES == 0:
-                    on_progress(self.pos, n)
+        records, report_at = 0, PROGRESS_EVERY_FRAMES
+        while True:
+            if not self.buf and not self.last_bad and self.scan.first_tlog_s is not None:
+                records += self.good_run(PROGRESS_EVERY_FRAMES)
+            if not step():
+                break
+            records += 1
+            if on_progress is not None and records >= report_at:
+                on_progress(self.pos, n)
+                report_at = records + PROGRESS_EVERY_FRAMES
+        if on_progress is not None:
             on_progress(n, n)
         self.scan.truncated_tail_bytes = len(self.buf)
         return self.scan
+
+    def good_run(self, most: int) -> int:
+        """Up to `most` whole, good records in a row, read as `step` reads them, in one tight
+        loop; it stops before the first record that is anything else (damage, a bad CRC, a
+        cut-off frame, a frame shorter than pymavlink's first read), which `step` then reads.
+        Returns the number of records read. Needs an empty parse buffer after a good record.
+        """
+        data, n, scan = self.data, self.n, self.scan
+        counts, messages, wanted = scan.counts_by_id, scan.messages, self.wanted
+        crc_extra, crc, stamp = _CRC_EXTRA, _crc, _TS.unpack_from
+        decoder = self.decoder
+        pos, expected, index, last_id = self.pos, self.expected, self.index, self.last_id
+        start_index, last_pos, good_bytes, v1, v2, signed = index, -1, 0, 0, 0, 0
+        stop = index + most
+        while index < stop:
+            p = pos + TIMESTAMP_BYTES
+            if p + 3 > n:
+                break
+            magic = data[p]
+            if magic == MAGIC_V2:
+                flags = data[p + 2]
+                if flags & ~IFLAG_SIGNED:
+                    break
+                sig = SIGNATURE_BYTES if flags else 0
+                length = data[p + 1] + HEADER_V2_BYTES + CRC_BYTES + sig
+                if length < expected or p + length > n:
+                    break
+                msg_id = data[p + 7] | (data[p + 8] << 8) | (data[p + 9] << 16)
+            elif magic == MAGIC_V1:
+                sig = 0
+                length = data[p + 1] + HEADER_V1_BYTES + CRC_BYTES
+                if length < expected or p + length > n:
+                    break
+                msg_id = data[p + 5]
+            else:
+                break
+            extra = crc_extra.get(msg_id)
+            if extra is not None:
+                end = p + length - CRC_BYTES - sig
+                if crc(extra, crc(data[p + 1 : end], 0xFFFF)) != data[end] | (data[end + 1] << 8):
+                    break
+                name = wanted.get(msg_id)
+                if name is not None:
+                    try:
+                        msg = decode_frame(data[p : p + length], msg_id, decoder)
+                    except mavlink.MAVError:
+                        break
+                    msg._timestamp = stamp(data, pos)[0] * 1e-6
+                    msg._index = index
+                    messages[name].append(msg)
+            if magic == MAGIC_V2:
+                v2 += 1
+                signed += sig != 0
+                expected = HEADER_V2_BYTES + CRC_BYTES
+            else:
+                v1 += 1
+                expected = HEADER_V1_BYTES + CRC_BYTES
+            counts[msg_id] = counts.get(msg_id, 0) + 1
+            good_bytes += length + TIMESTAMP_BYTES
+            last_pos, last_id = pos, msg_id
+            index += 1
+            pos = p + length
+        if last_pos >= 0:
+            self.ts = self.last_good_ts = scan.last_tlog_s = stamp(data, last_pos)[0] * 1e-6
+            self.pos, self.expected, self.index, self.last_id = pos, expected, index, last_id
+            scan.good_bytes += good_bytes
+            scan.frames_v1 += v1
+            scan.frames_v2 += v2
+            scan.signed_frames += signed
+        return index - start_index
 
     def take_parser_state(self, other: _Reader) -> None:
         """Start where another reader's parser left off (buffer, lengths, last timestamps)."""
