@@ -43,22 +43,30 @@ def _skip_artist_docs() -> None:
         martist.kwdoc = lambda artist: ""
 
 
-def _lazy(name: str) -> None:
-    """Import module `name` only when one of its attributes is first used (Python's
-    `importlib.util.LazyLoader` recipe)."""
-    import importlib.util
+def _deferred(name: str) -> None:
+    """Load module `name` only when one of its attributes is first used.
+
+    For a module that is imported at the top of another but used only inside functions.
+    (`importlib.util.LazyLoader` does not help: the import statement itself loads it.)
+    """
+    import importlib
     import sys
+    import types
 
     if name in sys.modules:
         return
-    spec = importlib.util.find_spec(name)
-    if spec is None or spec.loader is None:
-        return
-    loader = importlib.util.LazyLoader(spec.loader)
-    spec.loader = loader
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    loader.exec_module(module)
+
+    class Deferred(types.ModuleType):
+        def __getattr__(self, attr: str) -> Any:
+            if sys.modules.get(name) is self:
+                del sys.modules[name]
+            return getattr(importlib.import_module(name), attr)
+
+    parent, _, child = name.rpartition(".")
+    stub = Deferred(name)
+    sys.modules[name] = stub
+    if parent:
+        setattr(importlib.import_module(parent), child, stub)
 
 
 def _imports() -> None:
@@ -66,8 +74,9 @@ def _imports() -> None:
 
     matplotlib.use("Agg")
     _skip_artist_docs()
-    # Adobe glyph names, read only for TeX (dvi) fonts; its tables cost 0.1 s to build.
-    _lazy("fontTools.agl")
+    # Adobe glyph names, which matplotlib reads only for TeX (dvi) fonts: building their
+    # tables is a tenth of the import.
+    _deferred("fontTools.agl")
     import matplotlib.backends.backend_agg
     import matplotlib.collections
     import matplotlib.figure
