@@ -131,6 +131,9 @@ def _frame(chart: Chart | None, events: EventSummary | None, home: Sequence[Any]
     if chart is None and (events is None or events.origin is None) and not home \
             and not len(track):
         return None, None
+    from papf_companion.analysis.lean_import import import_without
+
+    import_without("pymap3d", "dateutil.parser")  # for its str2dt, which nothing here calls
     from papf_companion.geodesy import LocalFrame  # pymap3d: only when there is a place
 
     if chart is not None:
