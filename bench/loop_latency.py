@@ -571,7 +571,7 @@ def planner_alone(cfg_path: Path, cycles: int, warmup: int) -> tuple[list[float]
         picture, encounters = moving_obstacles(own, (0.0, OWN_SPEED_MPS), contacts,
                                                moving_params, encounters)
         inputs = PlannerInputs(own, goal, static, moving=picture.current,
-                               predicted=picture.predicted)
+                               predicted=picture.predicted, traffic=picture.traffic)
         out, memory = plan(inputs, cfg.planner, memory)
         elapsed_us = (time.perf_counter_ns() - start) / 1000.0
         elapsed_cpu_us = (time.thread_time_ns() - start_cpu) / 1000.0

@@ -206,7 +206,7 @@ def chart_step(scene: ChartScene, j: int, params: PlannerParams, moving: MovingP
                                         2.0 * math.sin(own.heading_enu_rad)),
                                   contacts, moving, EncounterMemory())
     inputs = PlannerInputs(own, goal, static, moving=picture.current,
-                           predicted=picture.predicted)
+                           predicted=picture.predicted, traffic=picture.traffic)
     return plan(inputs, params, PlannerMemory(goal_xy_m=(goal.x_m, goal.y_m)))[0].status
 
 

@@ -33,6 +33,7 @@ from papf_companion.planning.moving import (
     moving_obstacles,
 )
 from papf_companion.planning.obstacles import ObstacleSet
+from papf_companion.planning.traffic import Traffic
 
 ChartQuery = Callable[[float, float, Goal, bool], ObstacleSet]
 """(x_m, y_m, goal, raw) -> the chart's obstacles in range of (x_m, y_m) and of the goal:
@@ -48,6 +49,12 @@ class PlanStep:
     hull_clearance_m: float | None = None
     """Own hull outline to the nearest true chart outline in range (None: no hull given,
     inf: nothing in range)."""
+    own: OwnShip | None = None
+    """Where the step planned from (the hull centre) on the heading reference."""
+    traffic: Traffic | None = None
+    """The vessels as the seamanship layer judges them (also with the layer off)."""
+    chart: ObstacleSet | None = None
+    """The charted obstacles (margin-grown) the step planned among."""
 
 
 class Steering:
@@ -109,7 +116,7 @@ class Steering:
         query = self.chart_query
         static = self.static if query is None else query(x_m, y_m, goal, False)
         inputs = PlannerInputs(own, goal, static, moving=picture.current,
-                               predicted=picture.predicted)
+                               predicted=picture.predicted, traffic=picture.traffic)
         cpu0 = self._meter()
         out, memory = plan(inputs, self.planner, self.memory)
         if out.status is Status.INSIDE_OBSTACLE and self.margin_m > 0:
@@ -128,7 +135,13 @@ class Steering:
             gaps = hull_clearances_m(own_outline(est.x_m, est.y_m, measured, hull),
                                      self._raw(x_m, y_m, goal).polygons)
             clearance = float(gaps.min()) if len(gaps) else float("inf")
-        return PlanStep(out, picture.encounters, clearance)
+        return PlanStep(out, picture.encounters, clearance, own, picture.traffic, static)
+
+    def commanded(self, heading_enu_rad: float, speed_mps: float) -> None:
+        """Something other than the planner's output was commanded (keeping clear before a
+        HOLD): the reference follows what was sent."""
+        self.ref_heading_enu_rad = heading_enu_rad
+        self.ref_speed_mps = speed_mps
 
     def _raw(self, x_m: float, y_m: float, goal: Goal) -> ObstacleSet:
         """The chart's true outlines (no planning margin) in range."""

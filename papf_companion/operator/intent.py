@@ -140,8 +140,19 @@ class Overridden:
     active: bool = True
 
 
+@dataclass(frozen=True, slots=True)
+class KeepingClear:
+    """The planner asked for HOLD with a vessel closing: the service keeps clear first
+    (guidance/keep_clear.py). ``what``: the short cause ("stall"), ``mmsi``: the nearest."""
+
+    what: str
+    mmsi: str
+    range_m: float | None = None
+
+
 IntentEvent = (Engaged | Yielded | AvoidStart | SideChange | AvoidEnd | FailsafeEnter
-               | FailsafeClear | GoalReached | Behind | Stopping | MissionChanged | Overridden)
+               | FailsafeClear | GoalReached | Behind | Stopping | MissionChanged | Overridden
+               | KeepingClear)
 
 
 def fit(text: str) -> str:
@@ -191,6 +202,9 @@ def describe(event: IntentEvent) -> StatusLine:
             return StatusLine(WARNING, fit(f"Behind: {reason}"))
         case Stopping(reason):
             return StatusLine(NOTICE, fit(f"Stopping: {reason}"))
+        case KeepingClear(what, mmsi, range_m):
+            return StatusLine(WARNING, fit(f"{what.capitalize()}: keep clear of {mmsi} "
+                                           f"({_metres(range_m)}), then HOLD"))
         case Overridden(reason, active):
             return StatusLine(WARNING if active else INFO,
                               fit(f"Overridden: {reason}" if active else "Override ended"))

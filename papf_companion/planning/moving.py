@@ -246,7 +246,7 @@ class MovingPicture:
     current: ObstacleSet  # footprints now: repulsive field
     predicted: ObstacleSet  # shaped footprints at TCPA of the active contacts: predictive field
     encounters: tuple[Encounter, ...]  # one per contact, in the order given
-    traffic: Traffic | None = None  # for the seamanship layer (None when it is off)
+    traffic: Traffic | None = None  # PlannerInputs.traffic (`params.enabled`: the layer on)
 
 
 def cpa_tcpa(
@@ -397,14 +397,13 @@ def moving_obstacles(
     active = set(acting[: params.max_contacts])
 
     current = _footprints(rows, params.safety_margin_m)
-    traffic = None
+    # Always built: the failsafes judge who is closing by it even with the layer off.
+    traffic = _traffic(rows, params)
     if params.seamanship:
         # The manoeuvres come from the seamanship layer; the predictive field is kept only
         # for vessels too slow to have a course, on their footprints now, as on an island.
         slow = [r for r in rows if r.contact.speed_mps < params.slow_contact_mps]
         predicted = _swept(slow, params) if slow else ObstacleSet([])
-        traffic = _traffic(rows, params)
-        predicted.traffic = traffic  # type: ignore[attr-defined]
     else:
         predicted = _predicted([rows[i] for i in sorted(active)], params)
     encounters = tuple(_encounter(r, i in active) for i, r in enumerate(rows))

@@ -87,14 +87,7 @@ class PlannerInputs:
     obstacles: ObstacleSet
     moving: ObstacleSet | None = None
     predicted: ObstacleSet | None = None
-    traffic: Traffic | None = None  # the vessels for the seamanship layer (see `traffic_of`)
-
-    def traffic_of(self) -> Traffic | None:
-        """The traffic: given here, or carried by the predicted set `moving_obstacles` built
-        (so a caller that passes only the two sets gets the seamanship layer too)."""
-        if self.traffic is not None:
-            return self.traffic
-        return getattr(self.predicted, "traffic", None)
+    traffic: Traffic | None = None  # the vessels for the seamanship layer (MovingPicture's)
 
 
 @dataclass(frozen=True)
@@ -161,6 +154,7 @@ class PlannerOutput:
     nearest_moving: str = ""
     inside_moving: str = ""  # the footprint the vehicle is inside: it steers out, not holds
     advice: Advice = field(default_factory=Advice)  # the seamanship manoeuvre in force
+    bad_input: bool = False  # NO_SAFE_COMMAND on inputs that cannot be planned on (no data)
 
 
 def _hold(status: Status, reason: str, own: OwnShip, **extra: object) -> PlannerOutput:
@@ -219,7 +213,7 @@ def plan(
     own, goal, obstacles = inputs.own, inputs.goal, inputs.obstacles
     bad = _bad_input(inputs)
     if bad is not None:
-        return _hold(Status.NO_SAFE_COMMAND, bad, own), memory
+        return _hold(Status.NO_SAFE_COMMAND, bad, own, bad_input=True), memory
 
     n_obstacles = len(obstacles)
     if n_obstacles:
@@ -280,7 +274,7 @@ def plan(
     if goal_distance <= goal.acceptance_radius_m:
         return _hold(Status.REACHED, "goal reached", own, **where), PlannerMemory()
 
-    traffic = inputs.traffic_of()
+    traffic = inputs.traffic
     seamanship_on = traffic is not None and traffic.params.enabled
     # A route round large, slow hulls, once the field makes no progress among them.
     route = memory.route if memory.goal_xy_m == g else ()

@@ -33,6 +33,7 @@ a speed to keep below:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from papf_companion.planning.angles import wrap_pi
@@ -345,11 +346,16 @@ def closing_vessels(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: f
 
 
 def clear_away(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
-               traffic: Traffic, cruise_speed_mps: float, min_speed_mps: float
-               ) -> ClearAway | None:
+               traffic: Traffic, cruise_speed_mps: float, min_speed_mps: float,
+               base_course_enu_rad: float | None = None,
+               exclude: Callable[[float, float], bool] | None = None) -> ClearAway | None:
     """None when no vessel is closing (holding is safe); else the (course, speed) with the
     largest worst-case margin to every vessel, port turns excluded where the rules forbid
-    them, preferring to keep moving. Judged on constant velocities from now."""
+    them, preferring to keep moving. Judged on constant velocities from now.
+
+    The alterations are taken from `base_course_enu_rad` (default: the heading; a caller
+    asking every cycle passes the course it started from, so the turn does not run on), and
+    `exclude(course, speed)` drops the ones a caller knows are blocked (the chart)."""
     closing = closing_vessels(x_m, y_m, heading_enu_rad, speed_mps, traffic)
     if not closing:
         return None
@@ -357,13 +363,16 @@ def clear_away(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     port_ok = not any(_port_forbidden(c, x_m, y_m, heading_enu_rad) for c in traffic.contacts)
     options = _candidates(STARBOARD, port_ok, p, cruise_speed_mps, min_speed_mps)
     options = [_Candidate(0, 0.0, cruise_speed_mps), *options]
-    best, best_margin = options[0], -math.inf
+    base = heading_enu_rad if base_course_enu_rad is None else base_course_enu_rad
+    best, best_margin = _Candidate(0, 0.0, 0.0), -math.inf
     for cand in options:
-        _, ux, uy = _velocity(cand, heading_enu_rad)
+        course, ux, uy = _velocity(cand, base)
+        if exclude is not None and cand.speed_mps > 0.0 and exclude(course, cand.speed_mps):
+            continue
         worst = _worst(traffic.contacts, set(closing), x_m, y_m, ux, uy, p)
         if worst > best_margin + 1e-9:
             best, best_margin = cand, worst
-    course, _, _ = _velocity(best, heading_enu_rad)
+    course, _, _ = _velocity(best, base)
     names = ", ".join(closing)
     return ClearAway(course, best.speed_mps, closing,
                      f"keeping clear of closing vessel(s) {names} before holding")

@@ -124,6 +124,10 @@ class GuidanceConfig:
     """Own-ship position older than this (vehicle time) stops the steering."""
     max_heading_lag_rad: float = math.radians(30.0)
     """The planner's heading reference is re-anchored to the measured heading beyond this."""
+    keep_clear_max_s: float = 120.0
+    """A planner HOLD (stall, no way through, unreachable goal) with a vessel closing: keep
+    clear of it for at most this long before holding (guidance/keep_clear.py); 0: hold at
+    once."""
 
 
 @dataclass(frozen=True)
@@ -372,6 +376,8 @@ def _guidance(sec: Section | None) -> GuidanceConfig:
             sec.number("max_heading_lag_deg", math.degrees(d.max_heading_lag_rad),
                        min_value=1.0, max_value=180.0)
         ),
+        keep_clear_max_s=sec.number("keep_clear_max_s", d.keep_clear_max_s, min_value=0.0,
+                                    max_value=3600.0),
     )
     if out.mode == "shadow" and out.engagement == "takeover":
         sec.fail("engagement", "takeover changes the mode and arms, which shadow mode never does",

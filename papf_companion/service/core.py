@@ -39,6 +39,7 @@ from papf_companion.guidance.arming import ArmingWatch
 from papf_companion.guidance.commanding import Commander
 from papf_companion.guidance.engagement import BOOTING, GUIDED, ArmRetry, EngagementPolicy
 from papf_companion.guidance.goals import GoalKeeper
+from papf_companion.guidance.keep_clear import KeepClear
 from papf_companion.guidance.outputs import Outbox, Outputs
 from papf_companion.guidance.safety import SafetyLayer
 from papf_companion.guidance.steering import Steering
@@ -134,7 +135,9 @@ class GuidanceCore:
                    self.params, self.keepup, self.goals, self.steering, self.commander),
             self.out, self.status, at_last_goal_hold=g.at_last_goal == "hold",
             estimate_every_s=cfg.logs.estimate_every_s, hold_confirm_s=self.hold_confirm_s(),
-            on_finished=self._finished)
+            on_finished=self._finished,
+            keep_clear=KeepClear(g.keep_clear_max_s, cfg.planner.cruise_speed_mps,
+                                 cfg.planner.min_speed_mps))
         self.view = OperatorView(self.out, self.status)
         """STATUSTEXT / NAMED_VALUE_FLOAT for the ground station (service.operator_view)."""
         self.cycler.view = self.view

@@ -22,12 +22,13 @@ from papf_companion.guidance.arming import ArmingWatch
 from papf_companion.guidance.commanding import Commander
 from papf_companion.guidance.engagement import GUIDED, HOLD, Engagement, EngagementPolicy
 from papf_companion.guidance.goals import GoalKeeper
+from papf_companion.guidance.keep_clear import KeepClear, short_cause
 from papf_companion.guidance.outputs import Intent, Outbox
-from papf_companion.guidance.safety import SafetyLayer
-from papf_companion.guidance.steering import Steering
+from papf_companion.guidance.safety import PLANNER_HOLD_STATUSES, SafetyLayer
+from papf_companion.guidance.steering import PlanStep, Steering
 from papf_companion.mavlink.vehicle import VehicleLink
 from papf_companion.operator import intent as said
-from papf_companion.planning import Status
+from papf_companion.planning import PlannerOutput, Status
 from papf_companion.service.keepup import Behind, KeepUp
 from papf_companion.service.operator_view import OperatorView
 from papf_companion.service.records import plan_record
@@ -91,7 +92,8 @@ class Pieces:
 class GuidanceCycle:
     def __init__(self, p: Pieces, out: Outbox, status: ServiceStatus, *,
                  at_last_goal_hold: bool, estimate_every_s: float,
-                 hold_confirm_s: float, on_finished: Callable[[float], None]) -> None:
+                 hold_confirm_s: float, on_finished: Callable[[float], None],
+                 keep_clear: KeepClear | None = None) -> None:
         self.p = p
         self.out = out
         self.status = status
@@ -100,6 +102,8 @@ class GuidanceCycle:
         self.hold_confirm_s = hold_confirm_s
         self.on_finished = on_finished
         """Called at the vehicle time the last goal is reached (the core leaves if asked)."""
+        self.keep_clear = keep_clear or KeepClear(0.0, 0.0, 0.0)
+        """Before a planner HOLD with a vessel closing: keep clear first (0 s: hold at once)."""
         self.cause_checks: list[CauseCheck] = []
         """Extra failsafe causes, asked in order after the built-in input checks."""
         self.on_target: Callable[[float, float], None] | None = None
@@ -113,6 +117,7 @@ class GuidanceCycle:
         """Where state changes become STATUSTEXT / NAMED_VALUE_FLOAT (set by the core)."""
         self._planned: Any = None
         self._encounters: Any = ()
+        self._keep_clear_contacts: tuple[str, ...] = ()
         self._failsafe_hold = ""
         """Our failsafe HOLD, until the vehicle answers it: "sent", or "owed" (the link went
         down with it unanswered: the first cycle with the link back decides)."""
@@ -198,6 +203,7 @@ class GuidanceCycle:
                 self.out.log(now, "request", arm=True, reason=decision.reason,
                              attempt=decision.arm_attempt, attempts=p.engagement.retry.attempts)
         if not decision.steer or goal is None or st.finished or wp_speed is None:
+            self._keep_clear_end(now, "steering stopped")
             st.engaged = False
             # A cause that appears while not steering is still an episode worth reporting,
             # but a vehicle outside GUIDED is the operator's: never ask it for HOLD.
@@ -207,6 +213,7 @@ class GuidanceCycle:
         if not cause:
             cause = p.keepup.gap_cause(now, p.params.guid_timeout_s())
         if cause:
+            self._keep_clear_end(now, cause)  # data or link: no manoeuvre on it, hold now
             st.engaged = False
             self.safety(now, cause, ours)
             p.steering.reset_reference()
@@ -222,9 +229,18 @@ class GuidanceCycle:
                        hull_clearance_m=_metres(step.hull_clearance_m))
         st.planner_status = out.status.value
         if out.status is Status.REACHED:
+            self._keep_clear_end(now, "goal reached")
             self._goal_reached(now)
             return
-        planner_cause = p.safety.planner_cause(out.status.value, out.reason)
+        reason = out.reason
+        if out.status.value in PLANNER_HOLD_STATUSES and not out.bad_input:
+            kept = self._keep_clear(now, out, step, est, wp_speed, in_guided)
+            if kept is None:
+                return  # manoeuvring clear of a closing vessel this cycle
+            reason = kept
+        else:
+            self._keep_clear_end(now, "the planner steers again")
+        planner_cause = p.safety.planner_cause(out.status.value, reason)
         if planner_cause:
             st.engaged = False
             self.safety(now, planner_cause, ours or in_guided)
@@ -236,6 +252,56 @@ class GuidanceCycle:
         if self.on_target is not None and not p.commander.shadow:
             self.on_target(out.heading_enu_rad, now)
         self._behind(p.keepup.target_sent(now), now)
+
+    def _keep_clear(self, now: float, out: PlannerOutput, step: PlanStep,
+                    est: OwnShipEstimate, wp_speed: float, in_guided: bool) -> str | None:
+        """A planner HOLD: with a vessel closing, steer clear of it (None); else the HOLD's
+        reason (with what was done first, if anything)."""
+        p, kc = self.p, self.keep_clear
+        was_active = kc.active
+        x, y = (step.own.x_m, step.own.y_m) if step.own is not None else (est.x_m, est.y_m)
+        k = kc.step(now, out.status.value, out.reason, x, y, est.heading_enu_rad,
+                    est.speed_mps, step.traffic, step.chart)
+        if k.hold:
+            if was_active:
+                self.out.log(now, "keep_clear", state="end", reason=k.reason,
+                             kept_s=round(k.kept_s, 1))
+            return k.reason
+        fields = {"reason": k.reason, "contacts": list(k.contacts),
+                  "heading_deg": round(math.degrees(k.heading_enu_rad), 1),
+                  "speed_mps": round(k.speed_mps, 2), "kept_s": round(k.kept_s, 1)}
+        if k.started:
+            self.out.log(now, "keep_clear", state="start", status=out.status.value,
+                         cause=out.reason, **fields)
+            self.out.notice(k.reason)
+            self.intent(now, "keep_clear", k.reason, severity=4)
+            nearest = k.contacts[0] if k.contacts else ""
+            if step.traffic is not None:
+                near = {c.contact_id: math.hypot(c.x_m - x, c.y_m - y)
+                        for c in step.traffic.contacts if c.contact_id in k.contacts}
+                nearest = min(near, key=near.__getitem__) if near else nearest
+                self.tell(said.KeepingClear(short_cause(out.status.value), nearest,
+                                            near.get(nearest)), now)
+        elif k.contacts != self._keep_clear_contacts:
+            self.out.log(now, "keep_clear", state="update", **fields)
+        self._keep_clear_contacts = k.contacts
+        self.safety(now, "", in_guided)
+        self.status.engaged = True
+        self.has_steered = True
+        self.out.send_all(p.commander.steer(k.heading_enu_rad, k.speed_mps, wp_speed, now))
+        p.steering.commanded(k.heading_enu_rad, k.speed_mps)
+        if self.on_target is not None and not p.commander.shadow:
+            self.on_target(k.heading_enu_rad, now)
+        self._behind(p.keepup.target_sent(now), now)
+        return None
+
+    def _keep_clear_end(self, now: float, why: str) -> None:
+        """A keep-clear episode ends without a planner HOLD (the planner steers again, or a
+        data or link failure holds at once)."""
+        if self.keep_clear.active:
+            self.keep_clear.reset()
+            self._keep_clear_contacts = ()
+            self.out.log(now, "keep_clear", state="end", reason=why)
 
     def _goal_reached(self, now: float) -> None:
         queue = self.p.goals.queue

@@ -148,7 +148,8 @@ def sail(own: OwnShip, goal: Goal, ships: list[Ship], moving: MovingParams,
         picture, memory = moving_obstacles(own, velocity, [s.track() for s in ships], moving,
                                            memory)
         out, pmemory = plan(PlannerInputs(own, goal, static, picture.current,
-                                          picture.predicted), params, pmemory)
+                                          picture.predicted, picture.traffic), params,
+                             pmemory)
         status = out.status
         reasons.append(out.reason)
         if status is not Status.OK:

@@ -133,7 +133,8 @@ def simulate(own: OwnShip, goal: Goal, vessels: list[Vessel], max_steps: int = 2
         )
         for e in picture.encounters:
             decisions[e.contact_id].append((e.situation, e.role, e.pass_side, e.active))
-        inputs = PlannerInputs(own, goal, NO_STATIC, picture.current, picture.predicted)
+        inputs = PlannerInputs(own, goal, NO_STATIC, picture.current, picture.predicted,
+                               picture.traffic)
         out, planner_memory = plan(inputs, PARAMS, planner_memory)
         status = out.status
         if status is not Status.OK:

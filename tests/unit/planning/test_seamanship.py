@@ -236,5 +236,6 @@ def test_seamanship_off_is_the_paper_prediction(course: float) -> None:
     own = OwnShip(0.0, 0.0, NORTH, 2.0)
     off, _ = moving_obstacles(own, (0.0, 2.0), [c], PAPER, None)
     on, _ = moving_obstacles(own, (0.0, 2.0), [c], SEAMANSHIP, None)
-    assert off.traffic is None and len(off.predicted) == 1
+    assert off.traffic is not None and not off.traffic.params.enabled
+    assert len(off.predicted) == 1
     assert on.traffic is not None and len(on.predicted) == 0  # a moving vessel: the layer acts
