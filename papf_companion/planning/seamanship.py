@@ -159,6 +159,13 @@ def _candidates(side: int, both: bool, p: SeamanshipParams, cruise: float,
     for s in sides:
         for a in alts:
             out.append(_Candidate(s, a, 0.5 * v_min))
+    # Before stopping dead: turn away further, up to the reciprocal (run clear, not wait
+    # in a crossing vessel's path).
+    wide = [alts[-1] + (i + 1) * p.alteration_step_rad
+            for i in range(max(0, round((math.pi - alts[-1]) / p.alteration_step_rad)))]
+    for s in sides:
+        for a in wide:
+            out += [_Candidate(s, a, cruise), _Candidate(s, a, v_min)]
     out += [_Candidate(0, 0.0, 0.0)]
     return out
 
@@ -171,7 +178,15 @@ def _velocity(c: _Candidate, base: float) -> tuple[float, float, float]:
 def _trigger_margin(c: TrafficContact, x: float, y: float, ux: float, uy: float,
                     required_m: float, p: SeamanshipParams) -> float:
     """The margin to a vessel we act for: its CPA margin, and for a crossing vessel never
-    across its bow (rule 15: avoid crossing ahead; the stand-on vessel acting alone too)."""
+    across its bow (rule 15: avoid crossing ahead; the stand-on vessel acting alone too).
+    Keeping pace with it (relative speed below twice `shadow_rel_speed_mps`: on nearly its
+    course at nearly its speed) does not clear it: the range holds but the encounter never
+    ends, since it never draws ahead for us to pass astern (the field reports' 300 s beside
+    a ship), so that action counts as short by the range still to open."""
+    px, py = c.x_m - x, c.y_m - y
+    _, _, rel = _cpa_tcpa(px, py, c.vx_mps - ux, c.vy_mps - uy)
+    if rel < 2.0 * p.shadow_rel_speed_mps:
+        return math.hypot(px, py) - (required_m + p.resume_extra_m)
     margin = _margin(c, x, y, ux, uy, required_m, p)
     if c.situation.startswith("crossing"):
         past = _track_crossing(c, x, y, ux, uy, p)
@@ -246,7 +261,8 @@ def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     present = {c.contact_id for c in traffic.contacts}
     acted = tuple(i for i in memory.acted if i in present)
     if not triggers:
-        advice = _stand_on(x_m, y_m, heading_enu_rad, speed_mps, traffic, set(acted))
+        advice = _stand_on(x_m, y_m, heading_enu_rad, speed_mps, traffic, set(acted),
+                           (gx, gy))
         return advice, SeamanshipMemory(acted=acted)
 
     ids = {c.contact_id for c in triggers}
@@ -299,7 +315,7 @@ def _choose(margins: list[float], held: int | None, relax_m: float) -> tuple[int
 
 
 def _stand_on(x: float, y: float, heading: float, speed: float, traffic: Traffic,
-              acted: set[str]) -> Advice:
+              acted: set[str], goal_v: tuple[float, float]) -> Advice:
     """Rule 17(a): keep course and speed while a vessel that must give way to us approaches
     (not one we have already manoeuvred for: that encounter is ours to finish)."""
     p = traffic.params
@@ -308,9 +324,14 @@ def _stand_on(x: float, y: float, heading: float, speed: float, traffic: Traffic
         if (c.role != "stand_on" or c.imminent or c.speed_mps < p.slow_contact_mps
                 or c.contact_id in acted):
             continue
-        _, tcpa, rel = _cpa_tcpa(c.x_m - x, c.y_m - y, c.vx_mps - own_vx, c.vy_mps - own_vy)
+        cpa, tcpa, rel = _cpa_tcpa(c.x_m - x, c.y_m - y, c.vx_mps - own_vx,
+                                   c.vy_mps - own_vy)
         if rel < p.shadow_rel_speed_mps or not 0.0 <= tcpa <= p.horizon_s:
             continue
+        required = _required_m(c, True, p)
+        if cpa >= required and _margin(c, x, y, goal_v[0], goal_v[1], required, p) >= 0.0:
+            continue  # clear on our course and on the goal's: no risk of collision (rule 17
+            # applies only with one), so the goal course is free to take
         course = c.reference_course_enu_rad if c.reference_course_enu_rad is not None else heading
         return Advice("stand_on", course, None, True, (c.contact_id,),
                       f"standing on for {c.contact_id}: course and speed kept")
