@@ -20,8 +20,11 @@ ROW_FIELDS = (
     "near_misses", "min_vessel_m", "min_vessel_t_s", "min_static_m", "time_s",
     "straight_time_s", "path_m", "straight_m", "path_ratio", "encounters", "colregs_pass",
     "colregs_fail", "first_action_t_s", "first_action_range_m", "vessel_cpa",
-    "colregs_verdicts", "failure", "sim_s", "wall_s",
+    "colregs_verdicts", "failure", "sim_s", "wall_s", "heading_reversals",
 )
+MAKING_WAY_MPS = 0.3
+"""Below this the true heading of a drifting hull means nothing (no reversal counted)."""
+REVERSAL_DEG = 15.0
 ENCOUNTER_FIELDS = (
     "run", "situation_of_run", "mmsi", "name", "situation", "rule", "start_t_s",
     "start_range_m", "start_bearing_deg", "cpa_m", "cpa_t_s", "first_action",
@@ -38,6 +41,32 @@ def straight_m(start: tuple[float, float], goals: Sequence[Mapping[str, float]])
         total += max(leg - g.get("acceptance_radius_m", 0.0), 0.0)
         here = (g["x_m"], g["y_m"])
     return total
+
+
+def heading_reversals(states: Sequence[Mapping[str, Any]],
+                      threshold_deg: float = REVERSAL_DEG) -> int:
+    """Reversals of the true heading by more than `threshold_deg` while making way: after a
+    turn one way, a swing back by more than it (chatter; the first turn is not one)."""
+    count, direction, hi, lo, prev = 0, 0, math.nan, math.nan, math.nan
+    for st in states:
+        own = st["own"]
+        if own["speed_mps"] < MAKING_WAY_MPS:
+            continue
+        compass = float(own["heading_deg"])
+        h = 90.0 - compass if math.isnan(prev) else prev + math.remainder(
+            (90.0 - compass) - prev, 360.0)  # ENU degrees, unwrapped
+        prev = h
+        if math.isnan(hi):
+            hi = lo = h
+            continue
+        hi, lo = max(hi, h), min(lo, h)
+        if direction >= 0 and hi - h > threshold_deg:
+            count += direction > 0
+            direction, lo = -1, h
+        elif direction <= 0 and h - lo > threshold_deg:
+            count += direction < 0
+            direction, hi = 1, h
+    return count
 
 
 def score_run(name: str, situation: str, params: str, summary: Mapping[str, Any],
@@ -91,6 +120,7 @@ def score_run(name: str, situation: str, params: str, summary: Mapping[str, Any]
                                       for e in encounters),
         "failure": "; ".join(failure),
         "sim_s": summary["time_s"], "wall_s": round(wall_s, 2),
+        "heading_reversals": heading_reversals(states),
     }
     return row, encounters
 
