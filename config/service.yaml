@@ -52,6 +52,8 @@ guidance:
   on_failsafe: hold              # stale data or a planner failure while guiding: hold | none
   max_estimate_age_s: 1.0        # position older than this stops the steering
   max_heading_lag_deg: 30.0      # re-anchor the heading reference beyond this lag
+  keep_clear_max_s: 120.0        # planner HOLD with a vessel closing: keep clear first, at
+                                 # most this long (0: hold at once)
 
 goals:
   source: config                 # config: the waypoints below; mission: download the

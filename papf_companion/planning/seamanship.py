@@ -136,6 +136,21 @@ def _port_forbidden(c: TrafficContact, x: float, y: float, heading: float) -> bo
     return c.role == "stand_on" and brg > 0.0  # rule 17(c), acting alone
 
 
+def _closing_from_starboard(c: TrafficContact, x: float, y: float, heading: float,
+                            gx: float, gy: float, p: SeamanshipParams) -> bool:
+    """A vessel forward of our starboard beam on a collision course with the goal course at
+    cruise speed, whatever its held decision says: when we set off, our own velocity (near
+    zero) hides the risk from the encounter classification, and a port turn for another
+    vessel then would be a turn across this one's bow (rules 15, 16)."""
+    if c.speed_mps < p.slow_contact_mps or c.situation == "overtaking":
+        return False
+    if not -_ABAFT_BEAM_RAD < _bearing(c, x, y, heading) < 0.0:
+        return False
+    cpa, tcpa, rel = _cpa_tcpa(c.x_m - x, c.y_m - y, c.vx_mps - gx, c.vy_mps - gy)
+    return rel >= p.shadow_rel_speed_mps and 0.0 <= tcpa <= p.horizon_s and \
+        cpa < _required_m(c, True, p)
+
+
 def _turn_sign(c: TrafficContact, x: float, y: float, heading: float) -> int:
     if c.pass_side == "starboard":
         return PORT
@@ -270,7 +285,9 @@ def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     base = goal_course if fresh else memory.base_course_enu_rad
     signs = [_turn_sign(c, x_m, y_m, heading_enu_rad) for c in triggers]
     side = STARBOARD if STARBOARD in signs else PORT
-    port_ok = not any(_port_forbidden(c, x_m, y_m, heading_enu_rad) for c in traffic.contacts)
+    port_ok = not any(_port_forbidden(c, x_m, y_m, heading_enu_rad)
+                      or _closing_from_starboard(c, x_m, y_m, heading_enu_rad, gx, gy, p)
+                      for c in traffic.contacts)
     if side == PORT and not port_ok:
         side = STARBOARD
     both = port_ok and len(set(signs)) > 1
