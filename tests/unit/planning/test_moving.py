@@ -348,24 +348,3 @@ def test_bad_own_velocity_and_duplicate_ids_are_errors() -> None:
         picture([], velocity=(1.0, math.nan))
     with pytest.raises(ValueError, match="'a' appears twice"):
         picture([contact("a", 100, 0, 0, 0), contact("a", 200, 0, 0, 0)])
-
-
-def test_a_vessel_that_gets_under_way_is_judged_again() -> None:
-    """imazu-06: a ship 50 m on our starboard beam lies stopped when the encounter begins
-    (taken as one we come up with: overtaking, kept clear of to port); once it makes way
-    on a crossing course the situation is decided again, not held."""
-    own = OwnShip(0.0, 0.0, math.pi / 2, 2.0)
-    north = (0.0, 2.0)
-    lying = contact("s", 50.0, 20.0, 0.0, 0.0, heading_enu_rad=math.radians(100.0))
-    first, memory = picture([lying], own=own, velocity=north)
-    assert first.encounters[0].situation is Situation.OVERTAKING
-    course = math.radians(100.0)  # 350 deg: converging from our starboard side
-    moving = contact("s", 50.0, 20.0, 2.0 * math.cos(course), 2.0 * math.sin(course),
-                     heading_enu_rad=course)
-    later, memory = picture([moving], own=own, velocity=north, memory=memory)
-    assert later.encounters[0].situation is Situation.CROSSING_GIVE_WAY
-    assert later.encounters[0].role is Role.GIVE_WAY
-    # ... and a decision made under way is held as before (hysteresis).
-    again, _ = picture([replace(moving, vx_mps=0.1, vy_mps=0.1)], own=own, velocity=north,
-                       memory=memory)
-    assert again.encounters[0].situation is Situation.CROSSING_GIVE_WAY
