@@ -224,7 +224,6 @@ class EncounterDecision:
     imminent: bool = False
     keep_out_enu_rad: float | None = None
     reference_course_enu_rad: float | None = None  # our heading when it began (stand-on)
-    underway: bool = True  # the contact was underway when the situation was decided
 
 
 @dataclass(frozen=True)
@@ -469,14 +468,10 @@ def _row(
     orientation = contact.orientation_enu_rad
     brg = bearing_rel(own.x_m, own.y_m, own.heading_enu_rad, contact.x_m, contact.y_m)
 
-    underway = contact.speed_mps >= UNDERWAY_SPEED_MPS and orientation is not None
-    if decision is not None and underway and not decision.underway:
-        # Decided while it lay stopped (taken as one we come up with); now it has a course:
-        # the situation is decided again (a ship getting under way as we meet it).
-        decision = None
     if decision is not None and tcpa < 0.0 and range_m - cpa >= params.release_opening_m:
         decision = None  # past the closest approach and opening: the encounter is over
     elif decision is None and cpa < params.cpa_threshold_m and 0.0 <= tcpa <= params.horizon_s:
+        underway = contact.speed_mps >= UNDERWAY_SPEED_MPS and orientation is not None
         aspect = (
             bearing_rel(contact.x_m, contact.y_m, orientation, own.x_m, own.y_m)
             if orientation is not None
@@ -491,7 +486,6 @@ def _row(
             side,
             keep_out_enu_rad=keep_out_direction(side, own.heading_enu_rad),
             reference_course_enu_rad=own.heading_enu_rad,
-            underway=underway,
         )
     if (
         decision is not None
