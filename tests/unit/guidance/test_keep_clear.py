@@ -8,6 +8,7 @@ from shapely.geometry import box
 
 from papf_companion.guidance.keep_clear import KeepClear
 from papf_companion.planning.obstacles import ObstacleSet
+from papf_companion.planning.seamanship import clear_away
 from papf_companion.planning.traffic import Traffic, TrafficContact
 
 NORTH = math.pi / 2
@@ -82,10 +83,12 @@ def test_the_course_stays_off_the_chart() -> None:
 
 
 def test_the_alteration_is_taken_from_the_course_it_started_on() -> None:
-    """Asked every cycle on a turning boat, the course does not run on round in circles."""
+    """Asked every cycle on a turning boat, the alterations are taken from the course the
+    episode began on, not from the heading it has turned to (else the turn runs on)."""
     kc = KeepClear(120.0, 2.0, 0.8)
-    first = kc.step(0.0, "stalled", "x", 0.0, 0.0, NORTH, 1.0, closing_from_starboard_bow())
-    turned = kc.step(1.0, "stalled", "x", 0.0, 0.0, first.heading_enu_rad, 1.0,
-                     closing_from_starboard_bow())
-    assert abs(math.remainder(turned.heading_enu_rad - first.heading_enu_rad, 2 * math.pi)) \
-        < math.radians(45.0)
+    traffic = closing_from_starboard_bow()
+    first = kc.step(0.0, "stalled", "x", 0.0, 0.0, NORTH, 1.0, traffic)
+    turned = kc.step(1.0, "stalled", "x", 0.0, 0.0, first.heading_enu_rad, 1.0, traffic)
+    expected = clear_away(0.0, 0.0, first.heading_enu_rad, 1.0, traffic, 2.0, 0.8,
+                          base_course_enu_rad=NORTH)
+    assert expected is not None and turned.heading_enu_rad == expected.course_enu_rad
