@@ -89,15 +89,8 @@ class PlannerInputs:
     obstacles: ObstacleSet
     moving: ObstacleSet | None = None
     predicted: ObstacleSet | None = None
-    traffic: Traffic | None = None  # the vessels for the seamanship layer (see `traffic_of`)
+    traffic: Traffic | None = None  # the vessels for the seamanship layer (MovingPicture's)
     channels: ChannelSet | None = None  # charted narrow channels (rule 9, `channel.py`)
-
-    def traffic_of(self) -> Traffic | None:
-        """The traffic: given here, or carried by the predicted set `moving_obstacles` built
-        (so a caller that passes only the two sets gets the seamanship layer too)."""
-        if self.traffic is not None:
-            return self.traffic
-        return getattr(self.predicted, "traffic", None)
 
 
 @dataclass(frozen=True)
@@ -165,6 +158,7 @@ class PlannerOutput:
     inside_moving: str = ""  # the footprint the vehicle is inside: it steers out, not holds
     advice: Advice = field(default_factory=Advice)  # the seamanship manoeuvre in force
     channel: ChannelAdvice = field(default_factory=ChannelAdvice)  # rule 9 in force
+    bad_input: bool = False  # NO_SAFE_COMMAND on inputs that cannot be planned on (no data)
 
 
 def _hold(status: Status, reason: str, own: OwnShip, **extra: object) -> PlannerOutput:
@@ -223,7 +217,7 @@ def plan(
     own, goal, obstacles = inputs.own, inputs.goal, inputs.obstacles
     bad = _bad_input(inputs)
     if bad is not None:
-        return _hold(Status.NO_SAFE_COMMAND, bad, own), memory
+        return _hold(Status.NO_SAFE_COMMAND, bad, own, bad_input=True), memory
 
     n_obstacles = len(obstacles)
     if n_obstacles:
@@ -264,7 +258,7 @@ def plan(
         "nearest_obstacle": nearest,
     }
     moving = inputs.moving if inputs.moving is not None else _NO_OBSTACLES
-    traffic = inputs.traffic_of()
+    traffic = inputs.traffic
     # Rule 9: in a charted channel, the lane, the channel traffic and its margins.
     chan = ChannelAdvice()
     if inputs.channels is not None and inputs.channels.channels:

@@ -33,6 +33,7 @@ a speed to keep below:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from papf_companion.planning.angles import wrap_pi
@@ -135,6 +136,21 @@ def _port_forbidden(c: TrafficContact, x: float, y: float, heading: float) -> bo
     return c.role == "stand_on" and brg > 0.0  # rule 17(c), acting alone
 
 
+def _closing_from_starboard(c: TrafficContact, x: float, y: float, heading: float,
+                            gx: float, gy: float, p: SeamanshipParams) -> bool:
+    """A vessel forward of our starboard beam on a collision course with the goal course at
+    cruise speed, whatever its held decision says: when we set off, our own velocity (near
+    zero) hides the risk from the encounter classification, and a port turn for another
+    vessel then would be a turn across this one's bow (rules 15, 16)."""
+    if c.speed_mps < p.slow_contact_mps or c.situation == "overtaking":
+        return False
+    if not -_ABAFT_BEAM_RAD < _bearing(c, x, y, heading) < 0.0:
+        return False
+    cpa, tcpa, rel = _cpa_tcpa(c.x_m - x, c.y_m - y, c.vx_mps - gx, c.vy_mps - gy)
+    return rel >= p.shadow_rel_speed_mps and 0.0 <= tcpa <= p.horizon_s and \
+        cpa < _required_m(c, True, p)
+
+
 def _turn_sign(c: TrafficContact, x: float, y: float, heading: float) -> int:
     if c.pass_side == "starboard":
         return PORT
@@ -158,6 +174,13 @@ def _candidates(side: int, both: bool, p: SeamanshipParams, cruise: float,
     for s in sides:
         for a in alts:
             out.append(_Candidate(s, a, 0.5 * v_min))
+    # Before stopping dead: turn away further, up to the reciprocal (run clear, not wait
+    # in a crossing vessel's path).
+    wide = [alts[-1] + (i + 1) * p.alteration_step_rad
+            for i in range(max(0, round((math.pi - alts[-1]) / p.alteration_step_rad)))]
+    for s in sides:
+        for a in wide:
+            out += [_Candidate(s, a, cruise), _Candidate(s, a, v_min)]
     out += [_Candidate(0, 0.0, 0.0)]
     return out
 
@@ -170,7 +193,15 @@ def _velocity(c: _Candidate, base: float) -> tuple[float, float, float]:
 def _trigger_margin(c: TrafficContact, x: float, y: float, ux: float, uy: float,
                     required_m: float, p: SeamanshipParams) -> float:
     """The margin to a vessel we act for: its CPA margin, and for a crossing vessel never
-    across its bow (rule 15: avoid crossing ahead; the stand-on vessel acting alone too)."""
+    across its bow (rule 15: avoid crossing ahead; the stand-on vessel acting alone too).
+    Keeping pace with it (relative speed below twice `shadow_rel_speed_mps`: on nearly its
+    course at nearly its speed) does not clear it: the range holds but the encounter never
+    ends, since it never draws ahead for us to pass astern (the field reports' 300 s beside
+    a ship), so that action counts as short by the range still to open."""
+    px, py = c.x_m - x, c.y_m - y
+    _, _, rel = _cpa_tcpa(px, py, c.vx_mps - ux, c.vy_mps - uy)
+    if rel < 2.0 * p.shadow_rel_speed_mps:
+        return math.hypot(px, py) - (required_m + p.resume_extra_m)
     margin = _margin(c, x, y, ux, uy, required_m, p)
     if c.situation.startswith("crossing"):
         past = _track_crossing(c, x, y, ux, uy, p)
@@ -245,7 +276,8 @@ def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     present = {c.contact_id for c in traffic.contacts}
     acted = tuple(i for i in memory.acted if i in present)
     if not triggers:
-        advice = _stand_on(x_m, y_m, heading_enu_rad, speed_mps, traffic, set(acted))
+        advice = _stand_on(x_m, y_m, heading_enu_rad, speed_mps, traffic, set(acted),
+                           (gx, gy))
         return advice, SeamanshipMemory(acted=acted)
 
     ids = {c.contact_id for c in triggers}
@@ -253,7 +285,9 @@ def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     base = goal_course if fresh else memory.base_course_enu_rad
     signs = [_turn_sign(c, x_m, y_m, heading_enu_rad) for c in triggers]
     side = STARBOARD if STARBOARD in signs else PORT
-    port_ok = not any(_port_forbidden(c, x_m, y_m, heading_enu_rad) for c in traffic.contacts)
+    port_ok = not any(_port_forbidden(c, x_m, y_m, heading_enu_rad)
+                      or _closing_from_starboard(c, x_m, y_m, heading_enu_rad, gx, gy, p)
+                      for c in traffic.contacts)
     if side == PORT and not port_ok:
         side = STARBOARD
     both = port_ok and len(set(signs)) > 1
@@ -298,7 +332,7 @@ def _choose(margins: list[float], held: int | None, relax_m: float) -> tuple[int
 
 
 def _stand_on(x: float, y: float, heading: float, speed: float, traffic: Traffic,
-              acted: set[str]) -> Advice:
+              acted: set[str], goal_v: tuple[float, float]) -> Advice:
     """Rule 17(a): keep course and speed while a vessel that must give way to us approaches
     (not one we have already manoeuvred for: that encounter is ours to finish)."""
     p = traffic.params
@@ -307,9 +341,14 @@ def _stand_on(x: float, y: float, heading: float, speed: float, traffic: Traffic
         if (c.role != "stand_on" or c.imminent or c.speed_mps < p.slow_contact_mps
                 or c.contact_id in acted):
             continue
-        _, tcpa, rel = _cpa_tcpa(c.x_m - x, c.y_m - y, c.vx_mps - own_vx, c.vy_mps - own_vy)
+        cpa, tcpa, rel = _cpa_tcpa(c.x_m - x, c.y_m - y, c.vx_mps - own_vx,
+                                   c.vy_mps - own_vy)
         if rel < p.shadow_rel_speed_mps or not 0.0 <= tcpa <= p.horizon_s:
             continue
+        required = _required_m(c, True, p)
+        if cpa >= required and _margin(c, x, y, goal_v[0], goal_v[1], required, p) >= 0.0:
+            continue  # clear on our course and on the goal's: no risk of collision (rule 17
+            # applies only with one), so the goal course is free to take
         course = c.reference_course_enu_rad if c.reference_course_enu_rad is not None else heading
         return Advice("stand_on", course, None, True, (c.contact_id,),
                       f"standing on for {c.contact_id}: course and speed kept")
@@ -345,11 +384,16 @@ def closing_vessels(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: f
 
 
 def clear_away(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
-               traffic: Traffic, cruise_speed_mps: float, min_speed_mps: float
-               ) -> ClearAway | None:
+               traffic: Traffic, cruise_speed_mps: float, min_speed_mps: float,
+               base_course_enu_rad: float | None = None,
+               exclude: Callable[[float, float], bool] | None = None) -> ClearAway | None:
     """None when no vessel is closing (holding is safe); else the (course, speed) with the
     largest worst-case margin to every vessel, port turns excluded where the rules forbid
-    them, preferring to keep moving. Judged on constant velocities from now."""
+    them, preferring to keep moving. Judged on constant velocities from now.
+
+    The alterations are taken from `base_course_enu_rad` (default: the heading; a caller
+    asking every cycle passes the course it started from, so the turn does not run on), and
+    `exclude(course, speed)` drops the ones a caller knows are blocked (the chart)."""
     closing = closing_vessels(x_m, y_m, heading_enu_rad, speed_mps, traffic)
     if not closing:
         return None
@@ -357,13 +401,16 @@ def clear_away(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     port_ok = not any(_port_forbidden(c, x_m, y_m, heading_enu_rad) for c in traffic.contacts)
     options = _candidates(STARBOARD, port_ok, p, cruise_speed_mps, min_speed_mps)
     options = [_Candidate(0, 0.0, cruise_speed_mps), *options]
-    best, best_margin = options[0], -math.inf
+    base = heading_enu_rad if base_course_enu_rad is None else base_course_enu_rad
+    best, best_margin = _Candidate(0, 0.0, 0.0), -math.inf
     for cand in options:
-        _, ux, uy = _velocity(cand, heading_enu_rad)
+        course, ux, uy = _velocity(cand, base)
+        if exclude is not None and cand.speed_mps > 0.0 and exclude(course, cand.speed_mps):
+            continue
         worst = _worst(traffic.contacts, set(closing), x_m, y_m, ux, uy, p)
         if worst > best_margin + 1e-9:
             best, best_margin = cand, worst
-    course, _, _ = _velocity(best, heading_enu_rad)
+    course, _, _ = _velocity(best, base)
     names = ", ".join(closing)
     return ClearAway(course, best.speed_mps, closing,
                      f"keeping clear of closing vessel(s) {names} before holding")
