@@ -217,6 +217,8 @@ class ServiceConfig:
     """Overrides for the moving-obstacle parameters (MovingParams field -> value)."""
     contact_tracking: dict[str, float] = field(default_factory=dict)
     """Overrides for the contact tracker (ContactParams field -> value)."""
+    ais_watch: dict[str, float] = field(default_factory=dict)
+    """Overrides for the starved-AIS watch (AisRateParams field -> value)."""
     filter: dict[str, float] = field(default_factory=dict)
     """Overrides for the own-ship filter (OwnShipFilterParams field -> value)."""
     logs: LogsConfig = field(default_factory=LogsConfig)
@@ -632,6 +634,12 @@ def _contact_params_cls() -> type:
     return ContactParams
 
 
+def _ais_watch_params_cls() -> type:
+    from papf_companion.estimation.ais_rate import AisRateParams
+
+    return AisRateParams
+
+
 def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceConfig:
     """Read and validate a service config; `url` (the --connect option) overrides its URL."""
     file = str(path)
@@ -677,6 +685,8 @@ def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceC
                             "contacts", skip=NMEA_KEYS),
         contact_tracking=_overrides(top.section("contact_tracking", required=False),
                                     _contact_params_cls(), "contact tracking"),
+        ais_watch=_overrides(top.section("ais_watch", required=False), _ais_watch_params_cls(),
+                             "AIS watch"),
         filter=_overrides(top.section("filter", required=False), _filter_params_cls(),
                           "filter"),
         logs=_logs(top.section("logs", required=False), base),

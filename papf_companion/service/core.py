@@ -113,7 +113,8 @@ class GuidanceCore:
         self.telemetry = TelemetryRequests(self.link, cfg.telemetry, self.out,
                                            readiness=g.engagement == "takeover",
                                            mission=cfg.goals.source == "mission")
-        self.sensing = Sensing(cfg.filter, cfg.contact_tracking, self.out)
+        self.sensing = Sensing(cfg.filter, cfg.contact_tracking, self.out, cfg.ais_watch,
+                               cfg.telemetry.ais_rate_hz if cfg.telemetry.ais else None)
         self.moving_params = MovingParams(**cfg.contacts)
         self.sensing.hull = cfg.hull
         self.sensing.cpa_horizon_s = self.moving_params.horizon_s

@@ -4,7 +4,9 @@ decoded samples, with what they refuse counted and logged. Pure.
 Contacts from any source go through `contact()`: AIS_VESSEL from the autopilot today, and a
 second receiver (AIS from NMEA over UDP, say) the same way, as `AisSample`s stamped on the
 vehicle's clock, into the same tracker (tracks are keyed by MMSI, so a vessel heard on both
-is one track).
+is one track). Fresh AIS_VESSEL reports also feed the starved-stream watch
+(estimation.ais_rate), which says once, as an `ais_starved` event and a console warning, when
+a vessel's reports reach us far rarer than it sends them.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from papf_companion.estimation.ais_rate import AisRateParams, AisRateWatch
 from papf_companion.estimation.contacts import ContactParams, ContactTracker
 from papf_companion.estimation.cpa import cpa_tcpa
 from papf_companion.estimation.ownship import (
@@ -35,10 +38,15 @@ from papf_companion.planning.moving import MovingContact
 
 class Sensing:
     def __init__(self, filter_params: dict[str, float], tracking_params: dict[str, float],
-                 out: Outbox) -> None:
+                 out: Outbox, ais_watch: dict[str, float] | None = None,
+                 ais_rate_hz: float | None = None) -> None:
         self._filter_params = filter_params
         self._tracking_params = tracking_params
+        self._ais_watch_params = AisRateParams(**(ais_watch or {}))
+        self.ais_rate_hz = ais_rate_hz
+        """The AIS_VESSEL rate we ask for (None: not asked); the watch's link limit."""
         self.out = out
+        self.ais_watch: AisRateWatch | None = None
         self.frame: LocalFrame | None = None
         self.filter: OwnShipFilter | None = None
         self.tracker: ContactTracker | None = None
@@ -53,6 +61,9 @@ class Sensing:
         self.frame = frame
         self.filter = OwnShipFilter(frame, OwnShipFilterParams(**self._filter_params))
         self.tracker = ContactTracker(ContactParams(**self._tracking_params), frame)
+        given = self.ais_watch.notice if self.ais_watch is not None else None
+        self.ais_watch = AisRateWatch(self._ais_watch_params, self.ais_rate_hz)
+        self.ais_watch.notice = given  # said once per run, not again after a reboot
 
     # --- own ship -------------------------------------------------------------------------
     def position(self, sample: PositionSample, t_s: float, source: str, now_s: float) -> None:
@@ -80,6 +91,8 @@ class Sensing:
         self._result(source, result, now_s, mmsi=sample.mmsi)
         if result.accepted:
             self._log_contact(sample, t_s, now_s)
+            if source == "AIS_VESSEL":
+                self._watch_rate(sample, t_s, now_s)
 
     def contacts(self, now_s: float) -> list[MovingContact]:
         """The tracked contacts predicted to `now_s`, as the planner takes them."""
@@ -92,6 +105,32 @@ class Sensing:
         if self.tracker is not None:
             for mmsi in self.tracker.expire(now_s):
                 self.out.log(now_s, "contact_lost", mmsi=mmsi)
+                if self.ais_watch is not None:
+                    self.ais_watch.forget(mmsi)
+        self._check_rate(now_s)
+
+    def _watch_rate(self, sample: AisSample, t_s: float, now_s: float) -> None:
+        """A fresh AIS_VESSEL report into the starved-stream watch (with its range from us)."""
+        assert self.tracker is not None
+        if self.ais_watch is None:
+            return
+        range_m = None
+        est, track = self.estimate(t_s), self.tracker.track(sample.mmsi, t_s)
+        if est is not None and track is not None:
+            range_m = math.hypot(track.x_m - est.x_m, track.y_m - est.y_m)
+        self.ais_watch.report(sample.mmsi, t_s - sample.tslc_s, sample.speed_mps,
+                              sample.nav_status, range_m)
+        self._check_rate(now_s)
+
+    def _check_rate(self, now_s: float) -> None:
+        notice = self.ais_watch.check(now_s) if self.ais_watch is not None else None
+        if notice is None:
+            return
+        self.out.log(now_s, "ais_starved", mmsi=notice.mmsi, rule=notice.rule,
+                     observed_interval_s=notice.observed_interval_s,
+                     expected_interval_s=notice.expected_interval_s, reports=notice.reports,
+                     ais_rate_hz=notice.ais_rate_hz, text=notice.text())
+        self.out.notice(f"warning: {notice.text()}")
 
     def _log_contact(self, sample: AisSample, t_s: float, now_s: float) -> None:
         """One `contact` event per accepted report: the report's own lat/lon, the track's
