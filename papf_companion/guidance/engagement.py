@@ -115,6 +115,8 @@ class EngagementPolicy:
         if not ours:
             self._operator_override = True
             self._own_hold = False
+        if new == GUIDED:
+            self._requested.pop(HOLD, None)  # a HOLD of ours is over once GUIDED is back
         return not ours
 
     def on_armed_changed(self, armed: bool, now_s: float) -> bool:
@@ -150,6 +152,11 @@ class EngagementPolicy:
         self.gave_up = True
         return True
 
+    def _hold_pending(self, now_s: float) -> bool:
+        """We asked for HOLD lately and have not seen GUIDED come back since."""
+        asked = self._requested.get(HOLD)
+        return asked is not None and now_s - asked <= OWN_REQUEST_WINDOW_S
+
     @property
     def operator_override(self) -> bool:
         return self._operator_override
@@ -174,7 +181,10 @@ class EngagementPolicy:
             self._pending_mode_s = None
             if self.policy == "takeover":
                 self._took_over = True
-                self._own_hold = False
+                if not self._hold_pending(now_s):
+                    # not while a HOLD of ours is on its way: this GUIDED may be the last
+                    # heartbeat before it, and that HOLD is ours to take GUIDED back from
+                    self._own_hold = False
             return Engagement(True, reason="GUIDED and armed")
         if self.policy == "wait" or self._operator_override or failsafe or not ready:
             why = (f"waiting for the operator: mode {mode}, "

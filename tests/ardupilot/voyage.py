@@ -47,9 +47,13 @@ AFTER_EXIT_S = 10.0
 """Vehicle seconds watched after the service has gone: long past Rover's 3 s guided timeout,
 so a HOLD that was lost would show as the timeout's text and a vehicle still in GUIDED."""
 GUIDED_TIMEOUT_TEXT = "target not received"
-WALL_PACED = {"guidance": {"max_estimate_age_s": 2.5}, "filter": {"max_dead_reckoning_s": 3.0}}
+WALL_PACED = {"guidance": {"max_estimate_age_s": 2.5}, "filter": {"max_dead_reckoning_s": 3.0},
+              "keepup": {"failsafe_gap_fraction": 1.0}}
 """Paced by the wall clock, a 100 ms stall of a process on a loaded machine is half a second
-of vehicle time at 5x without a message: not the subject of these runs."""
+of vehicle time at 5x without a message, and a 0.6 s one a 3 s gap between targets: not the
+subject of these runs (the lockstep tests of tests/sitl/ judge keeping up). So the service
+steers on a position up to 2.5 s old and counts a target gap as a failsafe only when it
+reaches the vehicle's own guided timeout."""
 
 
 def mode_name(mode: int) -> str:

@@ -9,7 +9,9 @@ the vehicle, or the ground station takes nearly every report (at equal rates, in
 geometry, the service got one report of two of the three vessels, lost them, and was run
 into; docs/deploy.md). The verdict: both clients got part of every vessel's reports, neither
 got all of them, and the voyage still passes by truth (goals in order, no collision, limits
-kept), with every vessel tracked and judged by the planner. Which link gets which report
+kept), with every vessel tracked and judged by the planner, and the service said once that
+a vessel's reports reach it far rarer than the vessel sends them (`ais_starved`: even at 10 Hz
+one of the three got through twice in the whole voyage). Which link gets which report
 depends on the phase of the two AIS streams, so the ground station asks before the clock
 starts: the split is then the same in every run.
 """
@@ -93,6 +95,13 @@ def test_service_keeps_track_of_every_vessel_with_its_share_of_ais(tmp_path: Pat
     assert_kept_up(result)
     tracked = {int(e["mmsi"]) for e in result.events_of("contact")}
     assert set(VESSELS) <= tracked, tracked
+    # the service noticed it was starved of one vessel: once, naming the one it got least of
+    starved = result.events_of("ais_starved")
+    assert len(starved) == 1, starved
+    least = min(VESSELS, key=lambda m: service_ais[m])
+    assert starved[0]["mmsi"] == least and service_ais[least] <= 3, (starved, service_ais)
+    assert starved[0]["expected_interval_s"] == 10.0, starved
+    assert "SRn_ADSB 0" in starved[0]["text"], starved
     for mmsi in VESSELS:  # each one judged by the planner (its class may change as we alter)
         seen = {enc["situation"] for e in result.events_of("plan")
                 for enc in e["encounters"] if enc["id"] == str(mmsi)}

@@ -58,6 +58,27 @@ def test_takeover_retakes_after_its_own_failsafe_hold() -> None:
     assert p.decide("HOLD", True, 20.0, ready=True, failsafe=False).request_mode == "GUIDED"
 
 
+def test_takeover_retakes_after_its_own_hold_when_the_cause_cleared_before_it_showed() -> None:
+    """Seen wall-paced under load: a keep-up failsafe HOLD, acknowledged, its cause cleared
+    0.3 s later, one more cycle on the last GUIDED heartbeat, then the vehicle in HOLD. That
+    HOLD is still ours: takeover must take GUIDED back, not sit in HOLD short of the goal."""
+    p = EngagementPolicy("takeover")
+    p.note_request("GUIDED", 0.0)
+    p.on_mode_changed("HOLD", "GUIDED", 0.1)
+    assert p.decide("GUIDED", True, 1.0, ready=True, failsafe=False).steer
+    p.note_request("HOLD", 224.2)
+    assert p.decide("GUIDED", True, 224.9, ready=True, failsafe=False).steer  # stale GUIDED
+    assert p.on_mode_changed("GUIDED", "HOLD", 225.0) is False  # ours
+    d = p.decide("HOLD", True, 225.2, ready=True, failsafe=False)
+    assert d.request_mode == "GUIDED", d
+    # once GUIDED is back, the HOLD episode is over: a later HOLD nobody asked for is not ours
+    p.note_request("GUIDED", 225.2)
+    assert p.on_mode_changed("HOLD", "GUIDED", 226.0) is False
+    assert p.decide("GUIDED", True, 226.2, ready=True, failsafe=False).steer
+    assert p.on_mode_changed("GUIDED", "HOLD", 229.0) is True
+    assert p.decide("HOLD", True, 230.0, ready=True, failsafe=False).request_mode is None
+
+
 def test_failsafe_forbids_steering_in_guided() -> None:
     p = EngagementPolicy("wait")
     assert not p.decide("GUIDED", True, 0.0, ready=True, failsafe=True).steer
