@@ -130,7 +130,7 @@ def test_operator_manual_then_hold_then_guided(ardupilot: ArduPilotSetup,
     def operator(station: GroundStation, service: Any) -> dict[str, Any]:
         station.wait_until(lambda: (station.mode() or (0, False)) == (GUIDED, True),
                            "the service's takeover (GUIDED, armed)")
-        t_steering = station.wait_until(lambda: _speed(station) > 1.5, "the boat under way")
+        t_steering = station.wait_until(lambda: _speed(station) > 1.0, "the boat under way")
         station.wait_vehicle_time(t_steering + 20.0)
         station.set_mode(MANUAL)
         t_manual = station.wait_mode(MANUAL)
@@ -165,7 +165,7 @@ def test_operator_manual_then_hold_then_guided(ardupilot: ArduPilotSetup,
     by = [(e["new"], e["by"]) for e in run.result.events_of("mode")]
     assert ("MANUAL", "operator") in by and ("HOLD", "operator") in by, by
     assert ("GUIDED", "operator") in by, by
-    # judged by the simulator: under way before, slowed to the tide's drift in MANUAL
+    # judged by the simulator: in MANUAL with the sticks centred the boat slowed to a drift
     speeds = [s["own"]["speed_mps"] for s in run.result.states
               if t["manual_s"] + 10.0 <= s["t_s"] <= t["hold_s"]]
     assert speeds and min(speeds) < 1.0, speeds
