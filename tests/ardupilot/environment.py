@@ -78,13 +78,13 @@ def default_param_files(binary: Path, environ: dict[str, str] | None = None
 
 def speedup(environ: dict[str, str] | None = None) -> float:
     env = os.environ if environ is None else environ
-    value = env.get(SPEEDUP_ENV, "5").strip()
+    value = env.get(SPEEDUP_ENV, "2").strip()
     try:
         s = float(value)
     except ValueError:
         s = float("nan")
     if not 1.0 <= s <= 20.0:
-        raise SetupError(f"{SPEEDUP_ENV}={value}: must be a number in [1, 20] (default 5)")
+        raise SetupError(f"{SPEEDUP_ENV}={value}: must be a number in [1, 20] (default 2)")
     return s
 
 

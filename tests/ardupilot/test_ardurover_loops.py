@@ -8,7 +8,7 @@ to MANUAL, then HOLD, then back to GUIDED while the service stands back. Every r
 vehicle must stay in HOLD afterwards, never reach it through Rover's guided timeout.
 
 Judged by ArduPilot's simulator state (SIM_STATE) with the pass marks of tests/sitl/limits.py.
-Paced by the wall clock at ARDUPILOT_SPEEDUP (default 5): budgets are simulated seconds, no
+Paced by the wall clock at ARDUPILOT_SPEEDUP (default 2): budgets are simulated seconds, no
 wall-clock bound is asserted. Each test prints its figures (time and path from takeover to the
 last goal, clearance, final mode); `tests/ardupilot/compare_sitl_boat.py` prints the same for
 sitl_boat.

@@ -81,8 +81,8 @@ def test_missing_defaults_are_an_error_naming_the_fix(tmp_path: Path) -> None:
 
 
 def test_speedup_is_checked() -> None:
-    assert speedup({}) == 5.0
-    assert speedup({"ARDUPILOT_SPEEDUP": "2"}) == 2.0
+    assert speedup({}) == 2.0
+    assert speedup({"ARDUPILOT_SPEEDUP": "5"}) == 5.0
     for bad in ("0", "50", "fast"):
         with pytest.raises(SetupError, match="ARDUPILOT_SPEEDUP"):
             speedup({"ARDUPILOT_SPEEDUP": bad})
