@@ -54,6 +54,7 @@ from papf_companion.service.settings.onboard import (
     NMEA_KEYS,
     LogsConfig,
     NmeaConfig,
+    ais_watch_params_cls,
     channel_params_cls,
     contact_params_cls,
     filter_params_cls,
@@ -89,6 +90,8 @@ class ServiceConfig:
     """Overrides for the moving-obstacle parameters (MovingParams field -> value)."""
     contact_tracking: dict[str, float] = field(default_factory=dict)
     """Overrides for the contact tracker (ContactParams field -> value)."""
+    ais_watch: dict[str, float] = field(default_factory=dict)
+    """Overrides for the starved-AIS watch (AisRateParams field -> value)."""
     filter: dict[str, float] = field(default_factory=dict)
     """Overrides for the own-ship filter (OwnShipFilterParams field -> value)."""
     logs: LogsConfig = field(default_factory=LogsConfig)
@@ -143,6 +146,8 @@ def load_service_config(path: str | Path, *, url: str | None = None) -> ServiceC
                             "contacts", skip=NMEA_KEYS),
         contact_tracking=parse_overrides(top.section("contact_tracking", required=False),
                                     contact_params_cls(), "contact tracking"),
+        ais_watch=parse_overrides(top.section("ais_watch", required=False),
+                                  ais_watch_params_cls(), "AIS watch"),
         filter=parse_overrides(top.section("filter", required=False), filter_params_cls(),
                           "filter"),
         logs=parse_logs(top.section("logs", required=False), base),

@@ -139,6 +139,12 @@ def filter_params_cls() -> type:
     return OwnShipFilterParams
 
 
+def ais_watch_params_cls() -> type:
+    from papf_companion.estimation.ais_rate import AisRateParams
+
+    return AisRateParams
+
+
 def channel_params_cls() -> type:
     from papf_companion.planning.channel import ChannelParams
 
