@@ -260,6 +260,14 @@ class CompanionService(ConnectionMixin, LockstepMixin, NmeaFeedMixin, ShellLogsM
         """Leave in order from inside the message path (see GuidanceCore.finish)."""
         self._apply(self.core.finish(now, reason))
 
+    def _leave_time_s(self) -> float:
+        """The time a HOLD's confirmation is awaited on: the newest the vehicle has said, not
+        the clock run on from it, so a vehicle (or simulator) that stalls for a moment is
+        waited for instead of given up on; a dead link ends the wait at the wall cap."""
+        if self.cfg.clock.lockstep or self.clock.last_observed_s is None:
+            return self.now_s()
+        return self.clock.last_observed_s
+
     async def shutdown(self) -> None:
         """Stop (see GuidanceCore.begin_stop), stay until a HOLD is confirmed, log the
         figures."""
@@ -271,10 +279,11 @@ class CompanionService(ConnectionMixin, LockstepMixin, NmeaFeedMixin, ShellLogsM
         # link. In lockstep the simulator runs on only as we answer its TIMESYNC requests,
         # whose handling also re-sends an unacknowledged HOLD.
         wait_s = max(EXIT_LINGER_S, core.hold_confirm_s())
-        deadline = (self.wall() + self.clock.wall_interval_s(wait_s) + 1.0
+        deadline = (self.wall() + self.clock.wall_interval_s(wait_s)
+                    + max(1.0, self.cfg.connection.link_timeout_s)
                     + (self.cfg.clock.silence_grace_s if lockstep else 0.0))
         while (self._transport is not None and self.wall() < deadline
-               and not core.may_leave(self.now_s())):
+               and not core.may_leave(self._leave_time_s())):
             await asyncio.sleep(0.005 if lockstep else 0.02)
             if not lockstep:
                 self._apply(core.tick_link(self.now_s()))  # the timer stops with a stop

@@ -486,15 +486,65 @@ def test_exit_when_done_waits_for_the_hold_ack_and_heartbeat_in_wall_clock_mode(
 
 def test_exit_wait_for_an_unanswered_hold_is_bounded_in_vehicle_time(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The vehicle goes on reporting (in GUIDED) but never answers the HOLD: the wait ends
+    when the command's resend policy is spent, on the vehicle's time."""
     svc, sent, wall, _ = make_service(tmp_path, goal_y_m=GOAL_Y_M)
     reach_the_goal(svc, wall, sent)
     hold_s = svc.now_s()
-    virtual_sleep(monkeypatch, wall, lambda _wall_s: None)
+    wall0 = wall.t
+
+    def vehicle(wall_s: float) -> None:
+        svc.on_message(heartbeat())
+        svc.on_message(attitude(hold_s + (wall_s - wall0)))
+
+    virtual_sleep(monkeypatch, wall, vehicle)
     asyncio.run(asyncio.wait_for(svc.shutdown(), 5.0))
     c = svc.cfg.connection
     assert svc.now_s() == pytest.approx(hold_s + c.command_timeout_s * (c.command_retries + 1),
                                         abs=0.05)
     assert len(hold_sends(sent)) == c.command_retries + 1  # the first send and each retry
+
+
+def test_exit_waits_out_a_vehicle_that_stalls_after_acking_the_hold(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The vehicle acknowledges the HOLD and then says nothing for longer than the HOLD is
+    awaited (a busy simulator, a radio fade) before its HOLD heartbeat. The wait is judged on
+    what the vehicle said, not on the clock run on from it, so the service stays for that
+    heartbeat instead of leaving a boat whose mode it has not seen change."""
+    svc, sent, wall, _ = make_service(tmp_path, goal_y_m=GOAL_Y_M)
+    reach_the_goal(svc, wall, sent)
+    c = svc.cfg.connection
+    awaited_s = c.command_timeout_s * (c.command_retries + 1)
+    wall0 = wall.t  # time_scale 1
+    seen: dict[str, float] = {}
+
+    def vehicle(wall_s: float) -> None:
+        elapsed = wall_s - wall0
+        if elapsed >= 0.1 and "acked" not in seen:
+            seen["acked"] = elapsed
+            svc.on_message(ack(mavlink.MAV_CMD_DO_SET_MODE))
+        if elapsed >= awaited_s + 1.0 and "hold" not in seen:
+            seen["hold"] = elapsed
+            svc.on_message(heartbeat(HOLD))
+
+    virtual_sleep(monkeypatch, wall, vehicle)
+    asyncio.run(asyncio.wait_for(svc.shutdown(), 5.0))
+    assert "hold" in seen, f"left after {wall.t - wall0:.2f} s, before the HOLD heartbeat"
+    assert wall.t - wall0 <= seen["hold"] + 0.1
+
+
+def test_exit_wait_on_a_silent_vehicle_ends_at_the_wall_cap(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Nothing at all comes back (a dead link): the wait ends at the wall cap, the HOLD's
+    resend policy plus one link timeout."""
+    svc, sent, wall, _ = make_service(tmp_path, goal_y_m=GOAL_Y_M)
+    reach_the_goal(svc, wall, sent)
+    wall0 = wall.t
+    virtual_sleep(monkeypatch, wall, lambda _wall_s: None)
+    asyncio.run(asyncio.wait_for(svc.shutdown(), 5.0))
+    c = svc.cfg.connection
+    assert wall.t - wall0 == pytest.approx(
+        c.command_timeout_s * (c.command_retries + 1) + c.link_timeout_s, abs=0.05)
 
 
 def steer_lockstep(svc: CompanionService, wall: Wall, sent: list[Any]) -> float:
