@@ -146,7 +146,8 @@ def test_a_ferry_in_its_lane_is_met_in_ours_with_its_full_margin() -> None:
     assert adv.lane_m >= hull_edge + 15.0
     assert adv.lane_m <= 20.0 - CHART_MARGIN_M  # never onto the grown bank
     out, _ = plan(PlannerInputs(own, Goal(0.0, 800.0), grown(banks(20.0)),
-                                *(lambda p: (p.current, p.predicted))(picture(own, ships)),
+                                *(lambda p: (p.current, p.predicted, p.traffic))(
+                                    picture(own, ships)),
                                 channels=channel()), SERVICE)
     assert out.advice.action == ""  # not a 30 degree give-way alteration into the bank
 
@@ -191,7 +192,7 @@ def test_the_planner_applies_the_cap_within_the_deceleration_limit() -> None:
     own, ships = oncoming(-5.0)
     pic = picture(own, ships)
     out, _ = plan(PlannerInputs(own, Goal(0.0, 800.0), grown(banks(15.0)), pic.current,
-                                pic.predicted, channels=channel(30.0)), SERVICE)
+                                pic.predicted, pic.traffic, channels=channel(30.0)), SERVICE)
     assert out.status is Status.OK
     assert out.speed_mps == pytest.approx(own.speed_mps - SERVICE.decel_mps2 * SERVICE.dt_s)
     assert "reduced to" in out.reason
@@ -228,7 +229,7 @@ def transit(channels: ChannelSet | None) -> dict[str, float]:
                     own.speed_mps * math.sin(own.heading_enu_rad))
         pic, memory = moving_obstacles(own, velocity, [ferry.track()], MovingParams(), memory)
         out, pmemory = plan(PlannerInputs(own, goal, static, pic.current, pic.predicted,
-                                          channels=channels), SERVICE, pmemory)
+                                          pic.traffic, channels=channels), SERVICE, pmemory)
         status = out.status
         if status is not Status.OK:
             break
