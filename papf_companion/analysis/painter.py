@@ -15,6 +15,7 @@ import os
 import pickle
 import select
 import signal
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -102,6 +103,13 @@ def _warm_up() -> None:
     FigureCanvasAgg(fig).draw()
 
 
+def can_fork() -> bool:
+    """Only a single-threaded process is forked: a copy of a process with other threads (a
+    test runner's, a library's) can inherit a lock one of them held and wait on it forever.
+    Elsewhere the figures are drawn in this process."""
+    return hasattr(os, "fork") and threading.active_count() == 1
+
+
 def draw(jobs: list[tuple[str, Any, Path]]) -> None:
     """Write each ("timeseries" | "track", plan, path) figure."""
     from papf_companion.analysis.series_drawing import draw_timeseries, save_png
@@ -114,7 +122,7 @@ def draw(jobs: list[tuple[str, Any, Path]]) -> None:
 def _draw_apart(jobs: list[tuple[str, Any, Path]]) -> None:
     """Draw the first figure in a forked copy of this process and the rest here: on two cores
     both figures take the time of the slower one. Errors are raised here either way."""
-    if len(jobs) < 2 or not hasattr(os, "fork"):
+    if len(jobs) < 2 or not can_fork():
         draw(jobs)
         return
     read_fd, write_fd = os.pipe()
@@ -170,7 +178,7 @@ class Painter:
 
     def __init__(self) -> None:
         self._pid: int | None = None
-        if not hasattr(os, "fork"):
+        if not can_fork():
             return
         jobs_r, jobs_w = os.pipe()
         reply_r, reply_w = os.pipe()
