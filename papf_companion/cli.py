@@ -148,6 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     words = sys.argv[1:] if argv is None else argv
     parser = _analyze_parser() if words[:1] == ["analyze"] else build_parser()
     args = parser.parse_args(argv)
+    args.own_process = argv is None  # started as the console command, not called from a program
     try:
         return int(args.func(args))
     except ConfigError as exc:

@@ -92,7 +92,9 @@ def run(args: argparse.Namespace) -> int:
         import papf_companion.analysis.track_drawing  # noqa: F401
         from papf_companion.analysis.painter import Painter
 
-        painter = Painter()  # imports matplotlib on another core while the log is read
+        # imports matplotlib on another core while the log is read (only in the command's own
+        # process: see painter.can_fork)
+        painter = Painter(own_process=getattr(args, "own_process", False))
     try:
         return _run(args, painter)
     except (LogError, ConfigError) as exc:

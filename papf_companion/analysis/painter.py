@@ -16,11 +16,14 @@ import pickle
 import select
 import signal
 import threading
+import time
 from pathlib import Path
 from typing import Any
 
 JOB_TIMEOUT_S = 120.0
 """How long the figures may take once handed over before the drawing process is given up."""
+EXIT_WAIT_S = 5.0
+"""How long a drawing process that has replied, or was told to stop, is given to exit."""
 _GONE = ("gone",)
 """The reply when the drawing process died without one."""
 
@@ -103,11 +106,29 @@ def _warm_up() -> None:
     FigureCanvasAgg(fig).draw()
 
 
-def can_fork() -> bool:
-    """Only a single-threaded process is forked: a copy of a process with other threads (a
-    test runner's, a library's) can inherit a lock one of them held and wait on it forever.
-    Elsewhere the figures are drawn in this process."""
-    return hasattr(os, "fork") and threading.active_count() == 1
+def can_fork(own_process: bool) -> bool:
+    """Only the `papf-companion analyze` process itself is forked, and only while it has no
+    other Python thread. A process someone else started (a test runner, a program calling
+    `run`) can have threads `threading` does not list (pytest-xdist's workers have one for
+    their channel), and a forked copy can inherit a lock one of them held and wait on it
+    forever; such callers get the figures drawn in their own process. The command's own
+    process has numpy's BLAS pool besides its main thread, which is made safe to fork."""
+    return own_process and hasattr(os, "fork") and threading.active_count() == 1
+
+
+def reap(pid: int, wait_s: float) -> None:
+    """Collect a child process: wait up to `wait_s` for it to end, then kill it. Never waits
+    longer: a copy stuck on an inherited lock must not hang the command."""
+    deadline = time.monotonic() + wait_s
+    while True:
+        done, _status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            return
+        if time.monotonic() >= deadline:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)  # SIGKILL cannot be caught: this returns
+            return
+        time.sleep(0.005)
 
 
 def draw(jobs: list[tuple[str, Any, Path]]) -> None:
@@ -122,7 +143,7 @@ def draw(jobs: list[tuple[str, Any, Path]]) -> None:
 def _draw_apart(jobs: list[tuple[str, Any, Path]]) -> None:
     """Draw the first figure in a forked copy of this process and the rest here: on two cores
     both figures take the time of the slower one. Errors are raised here either way."""
-    if len(jobs) < 2 or not can_fork():
+    if len(jobs) < 2 or threading.active_count() != 1:  # this process is single-threaded
         draw(jobs)
         return
     read_fd, write_fd = os.pipe()
@@ -142,7 +163,7 @@ def _draw_apart(jobs: list[tuple[str, Any, Path]]) -> None:
     finally:
         with os.fdopen(read_fd, "rb") as report:
             text = report.read()
-        os.waitpid(pid, 0)
+        reap(pid, EXIT_WAIT_S)
     if text:
         raise pickle.loads(text)
 
@@ -161,6 +182,7 @@ def _reply(jobs: Any) -> Any:
 def _serve(jobs_fd: int, reply_fd: int) -> None:
     """The drawing process: import, warm up while the log is read, draw what it is sent."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # told to stop, it stops (whatever it inherited)
     _imports()
     if not select.select([jobs_fd], [], [], 0)[0]:  # still reading the log: load the fonts
         _warm_up()
@@ -176,9 +198,9 @@ def _serve(jobs_fd: int, reply_fd: int) -> None:
 class Painter:
     """A drawing process, ready once matplotlib is imported; `draw` hands it the figures."""
 
-    def __init__(self) -> None:
+    def __init__(self, own_process: bool = False) -> None:
         self._pid: int | None = None
-        if not can_fork():
+        if not can_fork(own_process):
             return
         jobs_r, jobs_w = os.pipe()
         reply_r, reply_w = os.pipe()
@@ -239,7 +261,6 @@ class Painter:
                 os.close(fd)
         self._jobs_fd = self._reply_fd = -1
         pid, self._pid = self._pid, None
-        done, _status = os.waitpid(pid, 0 if wait else os.WNOHANG)
-        if done == 0:  # still importing (the run stopped early): it has nothing left to do
+        if not wait:  # still importing (the run stopped early): it has nothing left to do
             os.kill(pid, signal.SIGTERM)
-            os.waitpid(pid, 0)
+        reap(pid, EXIT_WAIT_S)

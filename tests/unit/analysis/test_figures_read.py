@@ -32,7 +32,6 @@ from papf_companion.analysis.figures import (
     plot_timeseries,
     timeseries_plan,
 )
-from papf_companion.analysis.painter import Painter
 from papf_companion.analysis.summary import WANTED_TYPES, analyze
 from papf_companion.analysis.tlog import scan_tlog_bytes
 from papf_companion.analysis.track_figure import ARROWS, draw_track, plot_track, track_plan
@@ -263,17 +262,3 @@ def test_decimation_keeps_the_breaks_and_the_envelope() -> None:
     assert np.all(np.diff(dt[np.isfinite(dt)]) >= 0)
     few = np.arange(10.0)
     assert decimate(few, few, (0.0, 9.0), SERIES_COLUMNS)[0] is few  # short: as it is
-
-
-def test_the_drawing_process_writes_both_figures(log_analysis, tmp_path) -> None:
-    a = log_analysis(GUIDED_LOG)
-    painter = Painter()
-    painter.draw([("track", track_plan(a), tmp_path / "track.png"),
-                  ("timeseries", timeseries_plan(a), tmp_path / "ts.png")])
-    assert _png_size(tmp_path / "track.png") == (850, 590)
-    assert _png_size(tmp_path / "ts.png") == (1050, 620)
-    with pytest.raises(OSError):
-        Painter().draw([("track", track_plan(a), tmp_path / "missing" / "track.png")])
-    with pytest.raises(OSError):  # the figure drawn in a forked copy fails
-        Painter().draw([("track", track_plan(a), tmp_path / "missing" / "track.png"),
-                        ("timeseries", timeseries_plan(a), tmp_path / "ts2.png")])
