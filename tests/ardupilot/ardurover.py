@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
 import socket
 import subprocess
 import threading
@@ -102,18 +101,6 @@ def start_ardurover(binary: Path, defaults: tuple[Path, ...], home: dict[str, fl
     finally:
         out.close()
     return ArduRoverProcess(proc, instance, cwd)
-
-
-def stop_process(proc: subprocess.Popen[Any], timeout_s: float = 10.0) -> int:
-    """SIGTERM, then SIGKILL, by PID."""
-    if proc.poll() is None:
-        os.kill(proc.pid, signal.SIGTERM)
-        try:
-            return proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            os.kill(proc.pid, signal.SIGKILL)
-            return proc.wait(timeout_s)
-    return int(proc.returncode)
 
 
 @dataclass

@@ -29,13 +29,12 @@ from ardupilot.ardurover import (
     free_instance,
     port_of,
     start_ardurover,
-    stop_process,
 )
 from ardupilot.environment import ArduPilotSetup
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from sitl.limits import first_reach_s
 from support.loop import SCENARIOS, LoopResult, deep_merge, tlog_messages
-from support.processes import BIN
+from support.processes import BIN, stop
 
 from papf_companion.demo.run import DEFAULT_CONFIG, service_config_for
 from sitl_boat.scenario import Scenario, load_scenario
@@ -213,7 +212,7 @@ def run_voyage(setup: ArduPilotSetup, tmp: Path, scenario_file: str, *,
         if station is not None:
             station.close()
         if sitl is not None:
-            stop_process(sitl.proc)
+            stop(sitl.proc, timeout_s=10.0)
     assert station is not None
     states = _states(station, scenario)
     events = []

@@ -9,6 +9,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 BIN = Path(sys.executable).parent
 
@@ -34,7 +35,8 @@ def start_sitl(*args: str, timeout_s: float = 15.0) -> SitlProcess:
     return SitlProcess(proc, port, line.strip())
 
 
-def stop(proc: subprocess.Popen[str], timeout_s: float = 5.0) -> int:
+def stop(proc: subprocess.Popen[Any], timeout_s: float = 5.0) -> int:
+    """SIGTERM, then SIGKILL after `timeout_s`, by PID; the exit code."""
     if proc.poll() is None:
         os.kill(proc.pid, signal.SIGTERM)
         try:
