@@ -19,7 +19,8 @@ from pathlib import Path
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from papf_companion.analysis.errors import LogError
-from papf_companion.analysis.tlog import TlogScan, message_id
+from papf_companion.analysis.tlog_frames import message_id
+from papf_companion.analysis.tlog_scan import TlogScan
 
 _ALL_TYPES = sorted(str(cls.msgname) for cls in mavlink.mavlink_map.values())
 WILDCARDS = frozenset("*?[")

@@ -34,7 +34,8 @@ from papf_companion.analysis.safety import (
     obstacle_clearances,
 )
 from papf_companion.analysis.timebase import TIMED_TYPES, TimeBase, build_timebase
-from papf_companion.analysis.tlog import BAD_PREFIX, TlogScan, decoded_share, type_name
+from papf_companion.analysis.tlog_frames import type_name
+from papf_companion.analysis.tlog_scan import BAD_PREFIX, TlogScan, decoded_share
 from papf_companion.analysis.track import (
     HeadingSeries,
     Track,

@@ -17,7 +17,8 @@ from unit.analysis.logbuild import (
 )
 
 from papf_companion.analysis.summary import WANTED_TYPES, Analysis, analyze
-from papf_companion.analysis.tlog import TlogScan, read_tlog
+from papf_companion.analysis.tlog import read_tlog
+from papf_companion.analysis.tlog_scan import TlogScan
 
 _REFERENCE: dict[str, Reference] = {}
 _SCAN: dict[str, TlogScan] = {}

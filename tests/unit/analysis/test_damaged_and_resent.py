@@ -21,12 +21,8 @@ from papf_companion.analysis.errors import LogError
 from papf_companion.analysis.report import human_summary
 from papf_companion.analysis.summary import WANTED_TYPES, analyze
 from papf_companion.analysis.timebase import TIMED_TYPES
-from papf_companion.analysis.tlog import (
-    MIN_DECODED_SHARE,
-    decoded_share,
-    read_tlog,
-    scan_tlog_bytes,
-)
+from papf_companion.analysis.tlog import MIN_DECODED_SHARE, read_tlog, scan_tlog_bytes
+from papf_companion.analysis.tlog_scan import decoded_share
 
 GUIDED_LOG = "sitl_boat_guided_ais.tlog"
 MISSION_LOG = "sitl_boat_mission_gcs.tlog"

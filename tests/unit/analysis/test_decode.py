@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from papf_companion.analysis import tlog
+from papf_companion.analysis import tlog, tlog_reader
 from papf_companion.analysis.decode import decode_frame
 
 PER_TYPE = 300
@@ -24,7 +24,7 @@ def _frames(path: Path, monkeypatch: pytest.MonkeyPatch) -> list[bytes]:
         frames.append(bytes(frame))
         return decode_frame(frame, msg_id, decoder)
 
-    monkeypatch.setattr(tlog, "decode_frame", keep)
+    monkeypatch.setattr(tlog_reader, "decode_frame", keep)
     tlog.scan_tlog_bytes(path.read_bytes(), [c.msgname for c in mavlink.mavlink_map.values()])
     monkeypatch.undo()
     return frames

@@ -27,7 +27,8 @@ from unit.analysis.logbuild import (
 
 from papf_companion.analysis.errors import LogError
 from papf_companion.analysis.summary import WANTED_TYPES, analyze
-from papf_companion.analysis.tlog import BAD_PREFIX, read_tlog, scan_tlog_bytes
+from papf_companion.analysis.tlog import read_tlog, scan_tlog_bytes
+from papf_companion.analysis.tlog_scan import BAD_PREFIX
 
 
 def _write(tmp_path: Path, data: bytes, name: str = "x.tlog") -> Path:

@@ -9,7 +9,7 @@ from data.record_tlogs import GUIDED_LOG, MISSION_LOG
 from unit.analysis.logbuild import FIXTURE_LOGS, KEPT_TYPES, LOGS
 
 from papf_companion.analysis.summary import WANTED_TYPES
-from papf_companion.analysis.tlog import BAD_PREFIX
+from papf_companion.analysis.tlog_scan import BAD_PREFIX
 
 
 def test_every_test_log_is_there() -> None:
