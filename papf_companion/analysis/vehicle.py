@@ -101,6 +101,35 @@ def identify_vehicle(heartbeats: Sequence[Any]) -> Vehicle | None:
                    autopilots.most_common(1)[0][0], n, tuple(sorted(types)))
 
 
+def from_vehicle(vehicle: Vehicle | None, msgs: Sequence[Any]) -> list[Any]:
+    """The messages the vehicle sent (all of them when no vehicle was identified)."""
+    if vehicle is None:
+        return list(msgs)
+    return [m for m in msgs if vehicle.sent(m)]
+
+
+def to_vehicle(vehicle: Vehicle | None, msgs: Sequence[Any]) -> list[Any]:
+    """The messages addressed to the vehicle or broadcast (all when no vehicle was identified)."""
+    if vehicle is None:
+        return list(msgs)
+    return [m for m in msgs if m.target_system in (0, vehicle.system)]
+
+
+def vehicle_doc(vehicle: Vehicle | None) -> dict[str, Any] | None:
+    """The summary's `vehicle` section: its address, type, autopilot and heartbeat count."""
+    if vehicle is None:
+        return None
+    return {
+        "system": vehicle.system, "component": vehicle.component,
+        "type": enum_name("MAV_TYPE", vehicle.mav_type, "MAV_TYPE_"),
+        "type_id": vehicle.mav_type,
+        "types_seen": [enum_name("MAV_TYPE", t, "MAV_TYPE_") for t in vehicle.types_seen],
+        "autopilot": enum_name("MAV_AUTOPILOT", vehicle.autopilot, "MAV_AUTOPILOT_"),
+        "autopilot_id": vehicle.autopilot,
+        "heartbeats": vehicle.heartbeats,
+    }
+
+
 def decode_sw_version(flight_sw_version: int) -> tuple[str, str]:
     """AUTOPILOT_VERSION.flight_sw_version -> ("4.7.0", "dev"): bytes major, minor, patch, type."""
     major = (flight_sw_version >> 24) & 0xFF

@@ -86,7 +86,6 @@ def test_sitl_boat_autopilot_has_no_import_circle() -> None:
 MAX_MODULE_LINES = 400
 """Small modules with one job each: a module over this is split unless it is one thing."""
 OVER_THE_LIMIT = {
-    "papf_companion/analysis/summary.py": 586,
     "papf_companion/service/core.py": 581,
     "papf_companion/planning/moving.py": 570,
     "papf_companion/planning/planner.py": 562,
