@@ -14,9 +14,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from shapely.geometry import Polygon
 from shapely.validation import explain_validity
@@ -35,6 +35,9 @@ MAX_RADIUS_M = 1e4
 MAX_NAME_CHARS = 64
 SHAPE_KEYS = ("circle", "polygon", "circle_ll", "polygon_ll")
 CHANNEL_KEYS = ("name", "centreline", "centreline_ll", "width_m", "lane_fraction", "speed_mps")
+_T = TypeVar("_T")
+
+
 def _nearest_line(lines: Mapping[str, int], path: str) -> int | None:
     """The line of `path`, else of its closest ancestor (a missing key has no line)."""
     probe = path
@@ -143,28 +146,41 @@ def _obstacle(
     return name, poly
 
 
-def parse_obstacles(
-    items: Any, key: str, file: str, lines: Mapping[str, int], frame: LocalFrame
-) -> list[tuple[str, Polygon]]:
-    """Validate an `obstacles:` list (at key path `key`) into named local polygons."""
+def _parse_items(
+    items: Any, key: str, file: str, lines: Mapping[str, int], what: str, fix: str,
+    parse_one: Callable[[Section, dict[str, str]], _T],
+) -> list[_T]:
+    """Each item of a YAML list (at key path `key`) through `parse_one`, sharing `seen` names.
+
+    An error from deep inside an item that has no line (a missing key) gets the line of its
+    nearest ancestor, so every mistake still points into the file.
+    """
     if items is None:
         return []
     if not isinstance(items, list):
-        raise ConfigError(file, key, f"must be a list of obstacles, got {items!r}",
-                          "write each obstacle as a `- name: ...` list item",
+        raise ConfigError(file, key, f"must be a list of {what}, got {items!r}", fix,
                           _nearest_line(lines, key))
     seen: dict[str, str] = {}
     out = []
     for i, item in enumerate(items):
         path = f"{key}[{i}]"
         try:
-            out.append(_obstacle(Section(item, path, file, lines), seen, frame))
+            out.append(parse_one(Section(item, path, file, lines), seen))
         except ConfigError as exc:
             if exc.line is not None:
                 raise
             raise ConfigError(exc.file, exc.key, exc.problem, exc.fix,
                               _nearest_line(lines, exc.key)) from None
     return out
+
+
+def parse_obstacles(
+    items: Any, key: str, file: str, lines: Mapping[str, int], frame: LocalFrame
+) -> list[tuple[str, Polygon]]:
+    """Validate an `obstacles:` list (at key path `key`) into named local polygons."""
+    return _parse_items(items, key, file, lines, "obstacles",
+                        "write each obstacle as a `- name: ...` list item",
+                        lambda sec, seen: _obstacle(sec, seen, frame))
 
 
 def _channel(sec: Section, seen: dict[str, str], frame: LocalFrame) -> Channel:
@@ -198,24 +214,9 @@ def parse_channels(
     items: Any, key: str, file: str, lines: Mapping[str, int], frame: LocalFrame
 ) -> list[Channel]:
     """Validate a `channels:` list (rule 9: centreline + width, water not obstacles)."""
-    if items is None:
-        return []
-    if not isinstance(items, list):
-        raise ConfigError(file, key, f"must be a list of channels, got {items!r}",
-                          "write each channel as a `- name: ...` list item with centreline "
-                          "and width_m", _nearest_line(lines, key))
-    seen: dict[str, str] = {}
-    out = []
-    for i, item in enumerate(items):
-        path = f"{key}[{i}]"
-        try:
-            out.append(_channel(Section(item, path, file, lines), seen, frame))
-        except ConfigError as exc:
-            if exc.line is not None:
-                raise
-            raise ConfigError(exc.file, exc.key, exc.problem, exc.fix,
-                              _nearest_line(lines, exc.key)) from None
-    return out
+    return _parse_items(items, key, file, lines, "channels",
+                        "write each channel as a `- name: ...` list item with centreline "
+                        "and width_m", lambda sec, seen: _channel(sec, seen, frame))
 
 
 def _origin(top: Section) -> tuple[float, float, float]:
