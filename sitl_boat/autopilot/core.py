@@ -7,8 +7,8 @@ ControlTarget for the next physics step. Behaviour follows ArduRover (see docs/s
 
 The state lives in this class and in the mixins it is made of, one job each: `mode_entry`
 (mode changes, guided targets), `mode_run` (the demand each step), `auto` (the mission),
-`arming` (checks, arm / disarm). The message handlers (`commands`, `telemetry`) see it as
-`state.AutopilotSurface`, so none of those modules imports this one.
+`arming` (checks, arm / disarm). The message handlers (`handlers`, `commands`, `telemetry`)
+see it as `state.AutopilotSurface`, so none of those modules imports this one.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from sitl_boat.autopilot import commands, telemetry
+from sitl_boat.autopilot import handlers, telemetry
 from sitl_boat.autopilot.ais import AisSender, AisTable
 from sitl_boat.autopilot.arming import Arming
 from sitl_boat.autopilot.auto import AutoMission
@@ -333,4 +333,4 @@ class Autopilot(ModeEntry, ModeRun, AutoMission, Arming):
                 self.params.set(name, rate)
 
 
-_HANDLERS = commands.HANDLERS
+_HANDLERS = handlers.HANDLERS

@@ -1,8 +1,8 @@
 """The autopilot's shared state types, and the surface its message handlers use.
 
-`core.Autopilot` owns the state and calls the handlers (`commands`, `telemetry`); the
-handlers see it only as an `AutopilotSurface`, declared here, so they import this module and
-never the core (no import circle: core -> commands -> telemetry -> state).
+`core.Autopilot` owns the state and calls the handlers (`handlers`, `commands`, `telemetry`);
+the handlers see it only as an `AutopilotSurface`, declared here, so they import this module
+and never the core (no import circle: core -> handlers -> commands -> telemetry -> state).
 """
 
 from __future__ import annotations
@@ -71,7 +71,8 @@ class Nav:
 
 
 class AutopilotSurface(Protocol):
-    """What `commands` and `telemetry` read and call on the autopilot (core.Autopilot)."""
+    """What `handlers`, `commands` and `telemetry` read and call on the autopilot
+    (core.Autopilot)."""
 
     params: ParamStore
     est: Estimator

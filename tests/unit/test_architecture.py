@@ -91,7 +91,6 @@ OVER_THE_LIMIT = {
     "papf_companion/planning/moving.py": 570,
     "papf_companion/planning/planner.py": 562,
     "papf_companion/analysis/tlog.py": 585,
-    "sitl_boat/autopilot/commands.py": 408,
     "papf_companion/analysis/timebase.py": 401,
     "papf_companion/service/cycle.py": 433,
     "papf_companion/planning/seamanship.py": 416,
