@@ -33,12 +33,13 @@ from papf_companion.service.baddata import BadDataReport
 from papf_companion.service.clock import VehicleClock
 from papf_companion.service.config import ServiceConfig
 from papf_companion.service.connection import ConnectionMixin
-from papf_companion.service.core import EXIT_LINGER_S, GuidanceCore, VehicleTime
+from papf_companion.service.core import EXIT_LINGER_S, GuidanceCore
 from papf_companion.service.keepup import KeepUp
 from papf_companion.service.lockstep import LOCKSTEP_MISSING_S, LockstepMixin
 from papf_companion.service.nmea_feed import NmeaFeedMixin
 from papf_companion.service.shell_logs import BAD_DATA_PERIOD_S, ShellLogsMixin, open_logs
 from papf_companion.service.status import ServiceStatus
+from papf_companion.service.vehicle_time import VehicleTime
 
 __all__ = ["BAD_DATA_PERIOD_S", "EXIT_LINGER_S", "LOCKSTEP_MISSING_S", "CompanionService",
            "NmeaSourceError", "ServiceStatus"]

@@ -15,7 +15,8 @@ from papf_companion.nmea.reader import NmeaAisReader
 if TYPE_CHECKING:
     from papf_companion.guidance.outputs import Outputs
     from papf_companion.service.config import ServiceConfig
-    from papf_companion.service.core import GuidanceCore, VehicleTime
+    from papf_companion.service.core import GuidanceCore
+    from papf_companion.service.vehicle_time import VehicleTime
 
 
 class NmeaFeedMixin:

@@ -87,12 +87,10 @@ MAX_MODULE_LINES = 400
 """Small modules with one job each: a module over this is split unless it is one thing."""
 OVER_THE_LIMIT = {
     "papf_companion/analysis/summary.py": 586,
-    "papf_companion/service/core.py": 581,
     "papf_companion/planning/moving.py": 570,
     "papf_companion/planning/planner.py": 562,
     "papf_companion/analysis/tlog.py": 585,
     "papf_companion/analysis/timebase.py": 401,
-    "papf_companion/service/cycle.py": 433,
     "papf_companion/planning/seamanship.py": 416,
 }
 """The modules still over the limit, with their line counts when they were listed: each is

@@ -14,7 +14,8 @@ from papf_companion.config.errors import ConfigError
 from papf_companion.estimation.samples import AisSample
 from papf_companion.guidance.outputs import Outputs
 from papf_companion.service.config import load_service_config
-from papf_companion.service.core import GuidanceCore, VehicleTime
+from papf_companion.service.core import GuidanceCore
+from papf_companion.service.vehicle_time import VehicleTime
 
 LAT0, LON0 = 50.78, -1.2
 MAV = mavlink.MAVLink(None, 1, 1)

@@ -20,8 +20,9 @@ from papf_companion.estimation.samples import AisSample
 from papf_companion.hull import Hull
 from papf_companion.planning import Goal
 from papf_companion.service.config import load_service_config
-from papf_companion.service.core import GuidanceCore, VehicleTime
+from papf_companion.service.core import GuidanceCore
 from papf_companion.service.goal_setup import CHART_EVENT_MAX_VERTICES
+from papf_companion.service.vehicle_time import VehicleTime
 
 LAT0, LON0 = 50.78, -1.2
 

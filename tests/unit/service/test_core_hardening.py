@@ -9,7 +9,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from unit.service.test_guidance_core import Driver, attitude, heartbeat, param, position
 
 from papf_companion.service.config import load_service_config
-from papf_companion.service.core import GuidanceCore, VehicleTime
+from papf_companion.service.core import GuidanceCore
+from papf_companion.service.vehicle_time import VehicleTime
 
 HOLD = mavlink.ROVER_MODE_HOLD
 

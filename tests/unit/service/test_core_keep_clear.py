@@ -14,7 +14,8 @@ from unit.service.test_guidance_core import LAT0, LON0, _msg, heartbeat, param
 from papf_companion.estimation.samples import AisSample
 from papf_companion.guidance.outputs import Outputs
 from papf_companion.service.config import load_service_config
-from papf_companion.service.core import GuidanceCore, VehicleTime
+from papf_companion.service.core import GuidanceCore
+from papf_companion.service.vehicle_time import VehicleTime
 
 HOLD = 4
 MMSI = 235000123
