@@ -18,7 +18,8 @@ PKG = ROOT / "papf_companion"
 SANS_IO = [*sorted((PKG / "guidance").glob("*.py")),
            *(PKG / "service" / f"{name}.py" for name in
              ("core", "cycle", "goal_setup", "sensing", "telemetry", "vehicle_params",
-              "status", "keepup", "records"))]
+              "status", "keepup", "records", "dispatch", "link_events", "mission_follow",
+              "failsafe", "keep_clear_episode", "reporting", "vehicle_time"))]
 FORBIDDEN_IN_CORE = ("asyncio", "socket", "time", "papf_companion.mavlink.transport",
                      "papf_companion.mavlink.tlog", "papf_companion.service.eventlog",
                      "papf_companion.service.app", "papf_companion.service.clock")
@@ -86,11 +87,8 @@ def test_sitl_boat_autopilot_has_no_import_circle() -> None:
 MAX_MODULE_LINES = 400
 """Small modules with one job each: a module over this is split unless it is one thing."""
 OVER_THE_LIMIT = {
-    "papf_companion/service/core.py": 581,
     "papf_companion/planning/moving.py": 570,
     "papf_companion/planning/planner.py": 562,
-    "sitl_boat/autopilot/commands.py": 408,
-    "papf_companion/service/cycle.py": 433,
     "papf_companion/planning/seamanship.py": 416,
 }
 """The modules still over the limit, with their line counts when they were listed: each is
