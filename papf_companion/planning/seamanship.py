@@ -28,6 +28,9 @@ a speed to keep below:
 `clear_away` is the same judgement for a caller about to hold: is a vessel closing, and what
 (course, speed) keeps clear of it. Pure: no I/O, no clock; the state crosses steps in
 `SeamanshipMemory`.
+
+The per-vessel judgement of a velocity (CPA margins, track crossings, forbidden port turns)
+and the candidate actions are in `passing.py`.
 """
 
 from __future__ import annotations
@@ -36,11 +39,22 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from papf_companion.planning.angles import wrap_pi
+from papf_companion.planning.passing import (
+    ABAFT_BEAM_RAD,
+    PORT,
+    STARBOARD,
+    Candidate,
+    bearing_of,
+    candidate_velocity,
+    candidates,
+    cpa_margin_m,
+    cpa_tcpa_rel,
+    port_forbidden,
+    required_cpa_m,
+    track_crossing_m,
+    worst_margin_m,
+)
 from papf_companion.planning.traffic import SeamanshipParams, Traffic, TrafficContact
-
-_ABAFT_BEAM_RAD = math.radians(112.5)
-STARBOARD, PORT = -1, 1
 
 
 @dataclass(frozen=True)
@@ -66,74 +80,8 @@ class Advice:
     alteration_rad: float = 0.0  # the alteration from the base course (+ = port)
 
 
-@dataclass(frozen=True)
-class _Candidate:
-    side: int  # STARBOARD, PORT or 0 (the base course)
-    alteration_rad: float
-    speed_mps: float
-
-
-def _cpa_tcpa(px: float, py: float, vx: float, vy: float) -> tuple[float, float, float]:
-    """(CPA, TCPA, |v|) of a relative position and velocity; TCPA inf without motion."""
-    v2 = vx * vx + vy * vy
-    if v2 < 1e-12:
-        return math.hypot(px, py), math.inf, 0.0
-    t = -(px * vx + py * vy) / v2
-    return math.hypot(px + vx * t, py + vy * t), t, math.sqrt(v2)
-
-
-def _margin(c: TrafficContact, x: float, y: float, ux: float, uy: float, required_m: float,
-            p: SeamanshipParams) -> float:
-    """How far the closest approach stays outside `required_m` (inf: no approach ahead)."""
-    px, py = c.x_m - x, c.y_m - y
-    cpa, tcpa, rel = _cpa_tcpa(px, py, c.vx_mps - ux, c.vy_mps - uy)
-    if rel < p.shadow_rel_speed_mps:  # shadowing: the range is what we will have
-        return math.hypot(px, py) - required_m
-    if tcpa <= 0.0 or tcpa > p.horizon_s:
-        return math.inf
-    return cpa - required_m
-
-
-def _track_crossing(c: TrafficContact, x: float, y: float, ux: float, uy: float,
-                    p: SeamanshipParams) -> float | None:
-    """How far the vessel has gone past the point where we cross its track on velocity u,
-    along its track (> 0: we cross astern of it, < 0: ahead of its bow), or None when we do
-    not cross it within the horizon (parallel, moving away, or a vessel without a course)."""
-    speed = c.speed_mps
-    if speed < p.slow_contact_mps:
-        return None
-    tx, ty = c.vx_mps / speed, c.vy_mps / speed
-    dx, dy = x - c.x_m, y - c.y_m
-    side = -ty * dx + tx * dy  # our offset across its track
-    rate = -ty * ux + tx * uy  # how fast that offset changes (its own motion is along it)
-    if abs(rate) < 1e-9 or side * rate >= 0.0:
-        return None
-    t = -side / rate
-    if t > p.horizon_s:
-        return None
-    return tx * (c.vx_mps - ux) * t + ty * (c.vy_mps - uy) * t - (tx * dx + ty * dy)
-
-
-def _required_m(c: TrafficContact, trigger: bool, p: SeamanshipParams) -> float:
-    return c.half_diagonal_m + (p.cpa_clear_m if trigger else p.safety_margin_m)
-
-
-def _bearing(c: TrafficContact, x: float, y: float, heading: float) -> float:
-    return wrap_pi(math.atan2(c.y_m - y, c.x_m - x) - heading)
-
-
 def _gives_way(c: TrafficContact) -> bool:
     return c.role == "give_way" or c.imminent
-
-
-def _port_forbidden(c: TrafficContact, x: float, y: float, heading: float) -> bool:
-    """A turn to port would break the rules for this vessel (one we have an encounter with)."""
-    if c.situation == "safe":
-        return False
-    brg = _bearing(c, x, y, heading)
-    if c.situation != "overtaking" and -_ABAFT_BEAM_RAD < brg < 0.0:
-        return True  # forward of the beam on our starboard side (rules 15, 16)
-    return c.role == "stand_on" and brg > 0.0  # rule 17(c), acting alone
 
 
 def _closing_from_starboard(c: TrafficContact, x: float, y: float, heading: float,
@@ -144,11 +92,11 @@ def _closing_from_starboard(c: TrafficContact, x: float, y: float, heading: floa
     vessel then would be a turn across this one's bow (rules 15, 16)."""
     if c.speed_mps < p.slow_contact_mps or c.situation == "overtaking":
         return False
-    if not -_ABAFT_BEAM_RAD < _bearing(c, x, y, heading) < 0.0:
+    if not -ABAFT_BEAM_RAD < bearing_of(c, x, y, heading) < 0.0:
         return False
-    cpa, tcpa, rel = _cpa_tcpa(c.x_m - x, c.y_m - y, c.vx_mps - gx, c.vy_mps - gy)
+    cpa, tcpa, rel = cpa_tcpa_rel(c.x_m - x, c.y_m - y, c.vx_mps - gx, c.vy_mps - gy)
     return rel >= p.shadow_rel_speed_mps and 0.0 <= tcpa <= p.horizon_s and \
-        cpa < _required_m(c, True, p)
+        cpa < required_cpa_m(c, True, p)
 
 
 def _turn_sign(c: TrafficContact, x: float, y: float, heading: float) -> int:
@@ -156,70 +104,7 @@ def _turn_sign(c: TrafficContact, x: float, y: float, heading: float) -> int:
         return PORT
     if c.pass_side in ("port", "astern"):
         return STARBOARD
-    return STARBOARD if _bearing(c, x, y, heading) >= 0.0 else PORT  # away from it
-
-
-def _candidates(side: int, both: bool, p: SeamanshipParams, cruise: float,
-                v_min: float) -> list[_Candidate]:
-    """The actions in order of preference: course first, then slower, then stopped."""
-    steps = max(0, round((p.max_alteration_rad - p.min_alteration_rad)
-                         / p.alteration_step_rad))
-    alts = [p.min_alteration_rad + i * p.alteration_step_rad for i in range(steps + 1)]
-    sides = [side, -side] if both else [side]
-    out: list[_Candidate] = []
-    for s in sides:
-        for a in alts:
-            out += [_Candidate(s, a, cruise), _Candidate(s, a, v_min)]
-    out += [_Candidate(0, 0.0, v_min), _Candidate(0, 0.0, 0.5 * v_min)]
-    for s in sides:
-        for a in alts:
-            out.append(_Candidate(s, a, 0.5 * v_min))
-    # Before stopping dead: turn away further, up to the reciprocal (run clear, not wait
-    # in a crossing vessel's path).
-    wide = [alts[-1] + (i + 1) * p.alteration_step_rad
-            for i in range(max(0, round((math.pi - alts[-1]) / p.alteration_step_rad)))]
-    for s in sides:
-        for a in wide:
-            out += [_Candidate(s, a, cruise), _Candidate(s, a, v_min)]
-    out += [_Candidate(0, 0.0, 0.0)]
-    return out
-
-
-def _velocity(c: _Candidate, base: float) -> tuple[float, float, float]:
-    course = wrap_pi(base + c.side * c.alteration_rad)
-    return course, c.speed_mps * math.cos(course), c.speed_mps * math.sin(course)
-
-
-def _trigger_margin(c: TrafficContact, x: float, y: float, ux: float, uy: float,
-                    required_m: float, p: SeamanshipParams) -> float:
-    """The margin to a vessel we act for: its CPA margin, and for a crossing vessel never
-    across its bow (rule 15: avoid crossing ahead; the stand-on vessel acting alone too).
-    Keeping pace with it (relative speed below twice `shadow_rel_speed_mps`: on nearly its
-    course at nearly its speed) does not clear it: the range holds but the encounter never
-    ends, since it never draws ahead for us to pass astern (the field reports' 300 s beside
-    a ship), so that action counts as short by the range still to open."""
-    px, py = c.x_m - x, c.y_m - y
-    _, _, rel = _cpa_tcpa(px, py, c.vx_mps - ux, c.vy_mps - uy)
-    if rel < 2.0 * p.shadow_rel_speed_mps:
-        return math.hypot(px, py) - (required_m + p.resume_extra_m)
-    margin = _margin(c, x, y, ux, uy, required_m, p)
-    if c.situation.startswith("crossing"):
-        past = _track_crossing(c, x, y, ux, uy, p)
-        if past is not None and past < required_m:
-            margin = min(margin, past - required_m)
-    return margin
-
-
-def _worst(contacts: tuple[TrafficContact, ...], triggers: set[str], x: float, y: float,
-           ux: float, uy: float, p: SeamanshipParams) -> float:
-    worst = math.inf
-    for c in contacts:
-        if c.contact_id in triggers:
-            m = _trigger_margin(c, x, y, ux, uy, _required_m(c, True, p), p)
-        else:
-            m = _margin(c, x, y, ux, uy, _required_m(c, False, p), p)
-        worst = min(worst, m)
-    return worst
+    return STARBOARD if bearing_of(c, x, y, heading) >= 0.0 else PORT  # away from it
 
 
 def _is_trigger(c: TrafficContact, x: float, y: float, gx: float, gy: float, engaged: bool,
@@ -230,29 +115,29 @@ def _is_trigger(c: TrafficContact, x: float, y: float, gx: float, gy: float, eng
     course clears it by `resume_extra_m` more (and we no longer shadow it)."""
     if c.speed_mps < p.slow_contact_mps:
         return False  # charted like an island: the field steers round it
-    required = _required_m(c, True, p)
+    required = required_cpa_m(c, True, p)
     px, py = c.x_m - x, c.y_m - y
     range_m = math.hypot(px, py)
-    _, _, rel_now = _cpa_tcpa(px, py, c.vx_mps - own_v[0], c.vy_mps - own_v[1])
+    _, _, rel_now = cpa_tcpa_rel(px, py, c.vx_mps - own_v[0], c.vy_mps - own_v[1])
     if engaged:
         shadowing = rel_now < 2.0 * p.shadow_rel_speed_mps and range_m < required
         if shadowing:
             return True
         if c.situation == "head_on":  # rule 8(d): held until it is finally past
-            _, tcpa_goal, _ = _cpa_tcpa(px, py, c.vx_mps - gx, c.vy_mps - gy)
+            _, tcpa_goal, _ = cpa_tcpa_rel(px, py, c.vx_mps - gx, c.vy_mps - gy)
             return 0.0 < tcpa_goal < math.inf and range_m > required - p.cpa_clear_m
-        if _margin(c, x, y, gx, gy, required + p.resume_extra_m, p) >= 0.0:
+        if cpa_margin_m(c, x, y, gx, gy, required + p.resume_extra_m, p) >= 0.0:
             return False  # the goal course clears it by the resume margin
         # ... or it passes at the clear CPA, astern of the vessel: resume and pass astern.
-        past = _track_crossing(c, x, y, gx, gy, p)
+        past = track_crossing_m(c, x, y, gx, gy, p)
         astern = past is not None and past >= required and c.situation != "head_on"
         band = required + 0.5 * p.resume_extra_m  # half the resume margin: still a hysteresis
-        return not (astern and _margin(c, x, y, gx, gy, band, p) >= 0.0)
+        return not (astern and cpa_margin_m(c, x, y, gx, gy, band, p) >= 0.0)
     if rel_now < p.shadow_rel_speed_mps and range_m < required:
         return True  # shadowing: the CPA says nothing, the range is what we will keep
     if not _gives_way(c):
         return False
-    cpa, tcpa, rel = _cpa_tcpa(px, py, c.vx_mps - gx, c.vy_mps - gy)
+    cpa, tcpa, rel = cpa_tcpa_rel(px, py, c.vx_mps - gx, c.vy_mps - gy)
     if rel < p.shadow_rel_speed_mps:
         return range_m < required
     return 0.0 <= tcpa <= p.action_tcpa_s and cpa < required
@@ -285,22 +170,22 @@ def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     base = goal_course if fresh else memory.base_course_enu_rad
     signs = [_turn_sign(c, x_m, y_m, heading_enu_rad) for c in triggers]
     side = STARBOARD if STARBOARD in signs else PORT
-    port_ok = not any(_port_forbidden(c, x_m, y_m, heading_enu_rad)
+    port_ok = not any(port_forbidden(c, x_m, y_m, heading_enu_rad)
                       or _closing_from_starboard(c, x_m, y_m, heading_enu_rad, gx, gy, p)
                       for c in traffic.contacts)
     if side == PORT and not port_ok:
         side = STARBOARD
     both = port_ok and len(set(signs)) > 1
-    options = _candidates(side, both, p, cruise_speed_mps, min_speed_mps)
+    options = candidates(side, both, p, cruise_speed_mps, min_speed_mps)
     margins = []
     for cand in options:
-        _, ux, uy = _velocity(cand, base)
-        margins.append(_worst(traffic.contacts, ids, x_m, y_m, ux, uy, p))
+        _, ux, uy = candidate_velocity(cand, base)
+        margins.append(worst_margin_m(traffic.contacts, ids, x_m, y_m, ux, uy, p))
     index, cleared = _choose(margins, None if fresh else min(memory.level, len(options) - 1),
                              p.relax_margin_m)
     chosen = index if cleared else None
     cand = options[index]
-    course, _, _ = _velocity(cand, base)
+    course, _, _ = candidate_velocity(cand, base)
     names = ", ".join(sorted(ids))
     side_word = {STARBOARD: "starboard", PORT: "port", 0: "the course"}[cand.side]
     verdict = "clears" if chosen is not None else "best available, does not clear"
@@ -341,12 +226,12 @@ def _stand_on(x: float, y: float, heading: float, speed: float, traffic: Traffic
         if (c.role != "stand_on" or c.imminent or c.speed_mps < p.slow_contact_mps
                 or c.contact_id in acted):
             continue
-        cpa, tcpa, rel = _cpa_tcpa(c.x_m - x, c.y_m - y, c.vx_mps - own_vx,
+        cpa, tcpa, rel = cpa_tcpa_rel(c.x_m - x, c.y_m - y, c.vx_mps - own_vx,
                                    c.vy_mps - own_vy)
         if rel < p.shadow_rel_speed_mps or not 0.0 <= tcpa <= p.horizon_s:
             continue
-        required = _required_m(c, True, p)
-        if cpa >= required and _margin(c, x, y, goal_v[0], goal_v[1], required, p) >= 0.0:
+        required = required_cpa_m(c, True, p)
+        if cpa >= required and cpa_margin_m(c, x, y, goal_v[0], goal_v[1], required, p) >= 0.0:
             continue  # clear on our course and on the goal's: no risk of collision (rule 17
             # applies only with one), so the goal course is free to take
         course = c.reference_course_enu_rad if c.reference_course_enu_rad is not None else heading
@@ -373,9 +258,9 @@ def closing_vessels(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: f
     vx, vy = speed_mps * math.cos(heading_enu_rad), speed_mps * math.sin(heading_enu_rad)
     out = []
     for c in traffic.contacts:
-        need = _required_m(c, True, p)
-        worst = min(_margin(c, x_m, y_m, 0.0, 0.0, need, p),
-                    _margin(c, x_m, y_m, vx, vy, need, p))
+        need = required_cpa_m(c, True, p)
+        worst = min(cpa_margin_m(c, x_m, y_m, 0.0, 0.0, need, p),
+                    cpa_margin_m(c, x_m, y_m, vx, vy, need, p))
         moving_or_near = (c.speed_mps >= p.slow_contact_mps
                           or math.hypot(c.x_m - x_m, c.y_m - y_m) < need)
         if worst < 0.0 and moving_or_near:
@@ -398,19 +283,19 @@ def clear_away(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     if not closing:
         return None
     p = traffic.params
-    port_ok = not any(_port_forbidden(c, x_m, y_m, heading_enu_rad) for c in traffic.contacts)
-    options = _candidates(STARBOARD, port_ok, p, cruise_speed_mps, min_speed_mps)
-    options = [_Candidate(0, 0.0, cruise_speed_mps), *options]
+    port_ok = not any(port_forbidden(c, x_m, y_m, heading_enu_rad) for c in traffic.contacts)
+    options = candidates(STARBOARD, port_ok, p, cruise_speed_mps, min_speed_mps)
+    options = [Candidate(0, 0.0, cruise_speed_mps), *options]
     base = heading_enu_rad if base_course_enu_rad is None else base_course_enu_rad
-    best, best_margin = _Candidate(0, 0.0, 0.0), -math.inf
+    best, best_margin = Candidate(0, 0.0, 0.0), -math.inf
     for cand in options:
-        course, ux, uy = _velocity(cand, base)
+        course, ux, uy = candidate_velocity(cand, base)
         if exclude is not None and cand.speed_mps > 0.0 and exclude(course, cand.speed_mps):
             continue
-        worst = _worst(traffic.contacts, set(closing), x_m, y_m, ux, uy, p)
+        worst = worst_margin_m(traffic.contacts, set(closing), x_m, y_m, ux, uy, p)
         if worst > best_margin + 1e-9:
             best, best_margin = cand, worst
-    course, _, _ = _velocity(best, base)
+    course, _, _ = candidate_velocity(best, base)
     names = ", ".join(closing)
     return ClearAway(course, best.speed_mps, closing,
                      f"keeping clear of closing vessel(s) {names} before holding")

@@ -94,7 +94,6 @@ OVER_THE_LIMIT = {
     "sitl_boat/autopilot/commands.py": 408,
     "papf_companion/analysis/timebase.py": 401,
     "papf_companion/service/cycle.py": 433,
-    "papf_companion/planning/seamanship.py": 416,
 }
 """The modules still over the limit, with their line counts when they were listed: each is
 to be split (then taken off this list), not to grow."""
