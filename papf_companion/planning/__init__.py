@@ -6,14 +6,14 @@ paper (TAPF, AL, AL+VA, PAPF) are switches in `PlannerParams`, not separate plan
 
 from papf_companion.planning.obstacles import ObstacleSet, circle_polygon
 from papf_companion.planning.params import PlannerParams, Variant
-from papf_companion.planning.planner import (
+from papf_companion.planning.planner import plan
+from papf_companion.planning.step_types import (
     Goal,
     OwnShip,
     PlannerInputs,
     PlannerMemory,
     PlannerOutput,
     Status,
-    plan,
 )
 
 __all__ = [

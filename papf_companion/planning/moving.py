@@ -34,7 +34,7 @@ from papf_companion.planning.colregs import (
     role_of,
 )
 from papf_companion.planning.obstacles import ObstacleSet
-from papf_companion.planning.planner import OwnShip
+from papf_companion.planning.step_types import OwnShip
 from papf_companion.planning.traffic import SeamanshipParams, Traffic, TrafficContact
 
 # Below this relative speed the range does not change: no closest approach to predict.

@@ -44,7 +44,7 @@ def test_nothing_to_show_is_minus_one_and_past_tcpa_is_zero() -> None:
 
 
 def test_status_codes_cover_the_planner_statuses() -> None:
-    from papf_companion.planning.planner import Status
+    from papf_companion.planning import Status
 
     assert {s.value for s in Status} <= set(STATUS_CODES)
     assert len(set(STATUS_CODES.values())) == len(STATUS_CODES)
