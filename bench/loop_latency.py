@@ -60,7 +60,8 @@ from papf_companion.geodesy import LocalFrame
 from papf_companion.mavlink.messages import mode_name
 from papf_companion.planning import Goal, OwnShip, PlannerInputs, PlannerMemory, plan
 from papf_companion.planning.angles import wrap_pi
-from papf_companion.planning.moving import MovingContact, MovingParams, moving_obstacles
+from papf_companion.planning.moving import moving_obstacles
+from papf_companion.planning.moving_inputs import MovingContact, MovingParams
 from papf_companion.service.config import chart_obstacles, load_service_config
 
 TARGET_P99_LATENCY_US = 5000

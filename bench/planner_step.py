@@ -53,12 +53,9 @@ from papf_companion.planning import (
     Status,
     plan,
 )
-from papf_companion.planning.moving import (
-    EncounterMemory,
-    MovingContact,
-    MovingParams,
-    moving_obstacles,
-)
+from papf_companion.planning.encounters import EncounterMemory
+from papf_companion.planning.moving import moving_obstacles
+from papf_companion.planning.moving_inputs import MovingContact, MovingParams
 
 SIZES = (1, 10, 100)
 TARGET_MEDIAN_STEP_US_10_OBSTACLES = 100

@@ -26,13 +26,9 @@ from papf_companion.planning import (
 )
 from papf_companion.planning.angles import wrap_pi
 from papf_companion.planning.channel import ChannelSet
-from papf_companion.planning.moving import (
-    Encounter,
-    EncounterMemory,
-    MovingContact,
-    MovingParams,
-    moving_obstacles,
-)
+from papf_companion.planning.encounters import Encounter, EncounterMemory
+from papf_companion.planning.moving import moving_obstacles
+from papf_companion.planning.moving_inputs import MovingContact, MovingParams
 from papf_companion.planning.obstacles import ObstacleSet
 from papf_companion.planning.traffic import Traffic
 

@@ -1,6 +1,6 @@
 """Each cycle's encounters -> the intent events they imply (avoid start, side change, end).
 
-The planner's encounters (planning.moving.Encounter: contact_id, situation, pass_side, cpa_m,
+The planner's encounters (planning.encounters.Encounter: contact_id, situation, pass_side, cpa_m,
 active) are a state; the operator wants its changes. :class:`EncounterWatch` keeps the last
 state per contact and returns :class:`~papf_companion.operator.intent.AvoidStart` when an
 encounter becomes active, ``SideChange`` when its pass side changes while active and

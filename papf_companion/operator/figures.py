@@ -40,7 +40,7 @@ OTHER_STATUS: Final = 9
 
 @dataclass(frozen=True, slots=True)
 class EncounterFigure:
-    """What figures need of one encounter (planning.moving.Encounter has these fields)."""
+    """What figures need of one encounter (planning.encounters.Encounter has these fields)."""
 
     cpa_m: float
     tcpa_s: float

@@ -51,7 +51,7 @@ from papf_companion.mavlink.vehicle import VehicleLink
 from papf_companion.operator import intent as said
 from papf_companion.operator.mission_watch import MissionWatch
 from papf_companion.planning import Goal
-from papf_companion.planning.moving import MovingParams
+from papf_companion.planning.moving_inputs import MovingParams
 from papf_companion.planning.obstacles import ObstacleSet
 from papf_companion.service.config import ServiceConfig, channel_set, chart_obstacles
 from papf_companion.service.cycle import (

@@ -20,7 +20,7 @@ from papf_companion.guidance.outputs import Outbox
 from papf_companion.operator.encounters import EncounterView, EncounterWatch
 from papf_companion.operator.figures import EncounterFigure, FigureClock, figures
 from papf_companion.operator.intent import IntentComposer, IntentEvent, StatusLine
-from papf_companion.planning.moving import Encounter
+from papf_companion.planning.encounters import Encounter
 from papf_companion.service.status import ServiceStatus
 
 

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from papf_companion.planning import PlannerOutput
-from papf_companion.planning.moving import Encounter
+from papf_companion.planning.encounters import Encounter
 
 
 def _round_pair(v: tuple[float, float], digits: int) -> list[float]:

@@ -33,7 +33,7 @@ from papf_companion.estimation.samples import (
 from papf_companion.geodesy import LocalFrame
 from papf_companion.guidance.outputs import Outbox
 from papf_companion.hull import HORIZON_S, Hull, contact_outline, hull_cpa, own_outline
-from papf_companion.planning.moving import MovingContact
+from papf_companion.planning.moving_inputs import MovingContact
 
 
 class Sensing:

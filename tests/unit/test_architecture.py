@@ -88,7 +88,6 @@ MAX_MODULE_LINES = 400
 OVER_THE_LIMIT = {
     "papf_companion/analysis/summary.py": 586,
     "papf_companion/service/core.py": 581,
-    "papf_companion/planning/moving.py": 570,
     "papf_companion/analysis/tlog.py": 585,
     "sitl_boat/autopilot/commands.py": 408,
     "papf_companion/analysis/timebase.py": 401,

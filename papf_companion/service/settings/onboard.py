@@ -128,7 +128,7 @@ def parse_logs(sec: Section | None, base: Path) -> LogsConfig:
 
 
 def moving_params_cls() -> type:
-    from papf_companion.planning.moving import MovingParams
+    from papf_companion.planning.moving_inputs import MovingParams
 
     return MovingParams
 

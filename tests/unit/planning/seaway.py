@@ -26,12 +26,9 @@ from papf_companion.planning import (
     Status,
     plan,
 )
-from papf_companion.planning.moving import (
-    EncounterMemory,
-    MovingContact,
-    MovingParams,
-    moving_obstacles,
-)
+from papf_companion.planning.encounters import EncounterMemory
+from papf_companion.planning.moving import moving_obstacles
+from papf_companion.planning.moving_inputs import MovingContact, MovingParams
 
 DT_S = PlannerParams().dt_s
 NORTH, EAST, WEST, SOUTH = math.pi / 2, 0.0, math.pi, -math.pi / 2

@@ -30,7 +30,8 @@ from papf_companion.planning.channel import (
     lateral_offset_m,
 )
 from papf_companion.planning.lanes import channel_advice
-from papf_companion.planning.moving import MovingParams, moving_obstacles
+from papf_companion.planning.moving import moving_obstacles
+from papf_companion.planning.moving_inputs import MovingParams
 
 CHART_MARGIN_M = 3.0
 OWN_LENGTH_M, OWN_BEAM_M = 2.0, 1.0

@@ -29,12 +29,9 @@ from papf_companion.planning import (
 )
 from papf_companion.planning.angles import wrap_pi
 from papf_companion.planning.colregs import PassSide, Role, Situation
-from papf_companion.planning.moving import (
-    EncounterMemory,
-    MovingContact,
-    MovingParams,
-    moving_obstacles,
-)
+from papf_companion.planning.encounters import EncounterMemory
+from papf_companion.planning.moving import moving_obstacles
+from papf_companion.planning.moving_inputs import MovingContact, MovingParams
 from papf_companion.reproduction.experiments import load_experiments
 from papf_companion.reproduction.kinematic import run_kinematic
 

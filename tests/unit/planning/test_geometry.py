@@ -130,7 +130,7 @@ def test_invalid_polygon_is_rejected_with_its_name() -> None:
 def test_a_set_built_from_valid_polygons_answers_as_a_checked_one() -> None:
     """`from_valid` (the moving footprints' constructor: no checks, not prepared, vertices
     from the corners given) queries exactly as the checking constructor's set."""
-    from papf_companion.planning.moving import footprint_corners, keep_out_polygons
+    from papf_companion.planning.footprints import footprint_corners, keep_out_polygons
 
     rng = np.random.default_rng(5)
     for _ in range(100):

@@ -14,14 +14,10 @@ from shapely import affinity
 
 from papf_companion.planning import OwnShip
 from papf_companion.planning.colregs import PassSide, Role, Situation
-from papf_companion.planning.moving import (
-    EncounterMemory,
-    MovingContact,
-    MovingParams,
-    cpa_tcpa,
-    footprint_corners,
-    moving_obstacles,
-)
+from papf_companion.planning.encounters import EncounterMemory, cpa_tcpa
+from papf_companion.planning.footprints import footprint_corners
+from papf_companion.planning.moving import moving_obstacles
+from papf_companion.planning.moving_inputs import MovingContact, MovingParams
 
 L_M, B_M = 12.0, 4.0
 PARAMS = MovingParams(seamanship=False)  # the predicted footprints: the paper's prediction

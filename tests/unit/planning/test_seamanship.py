@@ -17,7 +17,7 @@ import pytest
 from unit.planning.seaway import EAST, NORTH, SOUTH, WEST, Ship, reversals, sail
 
 from papf_companion.planning import Goal, OwnShip, Status
-from papf_companion.planning.moving import MovingParams
+from papf_companion.planning.moving_inputs import MovingParams
 from papf_companion.planning.seamanship import (
     SeamanshipMemory,
     advise,
@@ -230,7 +230,8 @@ def test_a_closed_field_is_reported_by_name() -> None:
 @pytest.mark.parametrize("course", [WEST])
 def test_seamanship_off_is_the_paper_prediction(course: float) -> None:
     """Switching it off gives the planner the predicted footprints exactly as before."""
-    from papf_companion.planning.moving import MovingContact, moving_obstacles
+    from papf_companion.planning.moving import moving_obstacles
+    from papf_companion.planning.moving_inputs import MovingContact
 
     c = MovingContact("x", 150.0, 100.0, 3.0 * math.cos(course), 3.0 * math.sin(course), 12, 4)
     own = OwnShip(0.0, 0.0, NORTH, 2.0)

@@ -7,7 +7,8 @@ import math
 from shapely.geometry import Polygon
 
 from papf_companion.planning import Goal, ObstacleSet, OwnShip, PlannerInputs, PlannerParams, plan
-from papf_companion.planning.moving import MovingContact, MovingParams, moving_obstacles
+from papf_companion.planning.moving import moving_obstacles
+from papf_companion.planning.moving_inputs import MovingContact, MovingParams
 
 PAPER = MovingParams(seamanship=False)  # the yield acts on the paper's predictive terms
 BANK = Polygon([(12.0, -100.0), (200.0, -100.0), (200.0, 900.0), (12.0, 900.0)])
