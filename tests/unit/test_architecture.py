@@ -86,11 +86,7 @@ def test_sitl_boat_autopilot_has_no_import_circle() -> None:
 
 MAX_MODULE_LINES = 400
 """Small modules with one job each: a module over this is split unless it is one thing."""
-OVER_THE_LIMIT = {
-    "papf_companion/planning/moving.py": 570,
-    "papf_companion/planning/planner.py": 562,
-    "papf_companion/planning/seamanship.py": 416,
-}
+OVER_THE_LIMIT: dict[str, int] = {}
 """The modules still over the limit, with their line counts when they were listed: each is
 to be split (then taken off this list), not to grow."""
 
