@@ -150,9 +150,23 @@ class KeepingClear:
     range_m: float | None = None
 
 
+@dataclass(frozen=True, slots=True)
+class MarginCut:
+    """In a charted channel the safety margin kept round vessel ``mmsi`` is cut to
+    ``margin_m`` (planning/lanes.py: speed first, then the margin, never the outline)."""
+
+    mmsi: int
+    margin_m: float
+
+
+@dataclass(frozen=True, slots=True)
+class MarginRestored:
+    mmsi: int
+
+
 IntentEvent = (Engaged | Yielded | AvoidStart | SideChange | AvoidEnd | FailsafeEnter
                | FailsafeClear | GoalReached | Behind | Stopping | MissionChanged | Overridden
-               | KeepingClear)
+               | KeepingClear | MarginCut | MarginRestored)
 
 
 def fit(text: str) -> str:
@@ -171,7 +185,8 @@ def describe(event: IntentEvent) -> StatusLine:
     """The line for one event (no rate limit): severity by meaning.
 
     NOTICE: the service's own decisions (engage, yield, avoid, stop, mission reload); WARNING:
-    a change of plan or a shortfall the operator should look at (side change, behind); CRITICAL:
+    a change of plan or a shortfall the operator should look at (side change, behind, a vessel
+    margin cut in a channel); CRITICAL:
     a failsafe; INFO: a completion (goal reached, clear of a vessel, failsafe cleared).
     """
     match event:
@@ -205,6 +220,11 @@ def describe(event: IntentEvent) -> StatusLine:
         case KeepingClear(what, mmsi, range_m):
             return StatusLine(WARNING, fit(f"{what.capitalize()}: keep clear of {mmsi} "
                                            f"({_metres(range_m)}), then HOLD"))
+        case MarginCut(mmsi, margin_m):
+            return StatusLine(WARNING, fit(f"Margin to {mmsi} cut to {_metres(margin_m)} "
+                                           "(channel)"))
+        case MarginRestored(mmsi):
+            return StatusLine(INFO, fit(f"Margin to {mmsi} restored"))
         case Overridden(reason, active):
             return StatusLine(WARNING if active else INFO,
                               fit(f"Overridden: {reason}" if active else "Override ended"))

@@ -2,8 +2,9 @@
 and live figures as NAMED_VALUE_FLOAT (docs/deploy.md, "What the operator sees"). Pure.
 
 The core and the cycle report typed state changes (operator.intent events) here; each
-cycle's plan goes through `EncounterWatch` (avoid start, side change, clear) and, once a
-vehicle second, through `figures`. The lines pass the composer's rate limit and repeat rule.
+cycle's plan goes through `EncounterWatch` (avoid start, side change, clear) and `MarginWatch`
+(a vessel margin cut in a channel, and restored) and, once a vehicle second, through
+`figures`. The lines pass the composer's rate limit and repeat rule.
 Everything is timed on the vehicle's clock, so a replay sends the same texts at the same
 point. Sent in shadow mode too: the operator is the one who must see what would be done.
 """
@@ -20,6 +21,7 @@ from papf_companion.guidance.outputs import Outbox
 from papf_companion.operator.encounters import EncounterView, EncounterWatch
 from papf_companion.operator.figures import EncounterFigure, FigureClock, figures
 from papf_companion.operator.intent import IntentComposer, IntentEvent, StatusLine
+from papf_companion.operator.margins import MarginWatch
 from papf_companion.planning.encounters import Encounter
 from papf_companion.service.status import ServiceStatus
 
@@ -41,6 +43,7 @@ class OperatorView:
         self.status = status
         self.composer = IntentComposer()
         self.watch = EncounterWatch()
+        self.margins = MarginWatch()
         self.clock = FigureClock()
         self.texts_sent = 0
 
@@ -59,7 +62,8 @@ class OperatorView:
         if planned is not None:
             views = [EncounterView(e.contact_id, str(e.situation), str(e.pass_side), e.cpa_m,
                                    e.active, e.range_m) for e in encounters]
-            for event in self.watch.update(views):
+            for event in (*self.watch.update(views),
+                          *self.margins.update(planned.channel.margins_m)):
                 self.event(event, now_s)
         if not self.clock.due(now_s):
             return

@@ -15,6 +15,7 @@ EVERY_EVENT = [
     it.FailsafeEnter("position estimate stale for 1.2 s"), it.FailsafeClear("position back"),
     it.GoalReached(2, 3), it.GoalReached(3, 3), it.Behind("targets 1.4 s apart"),
     it.Stopping("goals done"), it.MissionChanged(), it.MissionChanged(4),
+    it.MarginCut(235000001, 11.4), it.MarginRestored(235000001),
 ]
 
 
@@ -34,7 +35,8 @@ def test_every_line_fits_one_statustext(event: it.IntentEvent) -> None:
 def test_severity_follows_meaning() -> None:
     sev = {type(e).__name__: describe(e).severity for e in EVERY_EVENT}
     assert sev["FailsafeEnter"] == it.CRITICAL
-    assert sev["SideChange"] == sev["Behind"] == it.WARNING
+    assert sev["SideChange"] == sev["Behind"] == sev["MarginCut"] == it.WARNING
+    assert sev["MarginRestored"] == it.INFO
     assert sev["Engaged"] == sev["Yielded"] == sev["Stopping"] == it.NOTICE
     assert sev["GoalReached"] == sev["AvoidEnd"] == sev["FailsafeClear"] == it.INFO
 
@@ -50,6 +52,9 @@ def test_other_texts() -> None:
     assert describe(it.SideChange(7, "port", "starboard")).text == "Avoid 7: now port (was stbd)"
     assert describe(it.GoalReached(3, 3)).text == "Goal 3/3 reached, all done"
     assert describe(it.MissionChanged(1)).text == "Mission reloaded: 1 goal"
+    assert describe(it.MarginCut(235000001, 11.4)).text == \
+        "Margin to 235000001 cut to 11m (channel)"
+    assert describe(it.MarginRestored(235000001)).text == "Margin to 235000001 restored"
     assert describe(it.AvoidStart(9, "crossing_give_way", "astern", float("nan"))).text == \
         "Avoid 9 crossing: astern, CPA ?"
 
