@@ -54,6 +54,8 @@ guidance:
   max_heading_lag_deg: 30.0      # re-anchor the heading reference beyond this lag
   keep_clear_max_s: 120.0        # planner HOLD with a vessel closing: keep clear first, at
                                  # most this long (0: hold at once)
+  last_goal_keep_clear_max_s: 120.0  # last goal reached with a vessel closing: keep clear
+                                 # first, at most this long, then HOLD (0: hold at once)
 
 goals:
   source: config                 # config: the waypoints below; mission: download the

@@ -122,4 +122,4 @@ class KeepClear:
 def short_cause(status: str) -> str:
     """A planner status in words ("stalled" -> "stall")."""
     return {"stalled": "stall", "no_safe_command": "no safe command",
-            "inside_obstacle": "inside an obstacle"}.get(status, status)
+            "inside_obstacle": "inside an obstacle", "reached": "goal reached"}.get(status, status)

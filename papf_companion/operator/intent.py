@@ -151,6 +151,24 @@ class KeepingClear:
 
 
 @dataclass(frozen=True, slots=True)
+class GoalKeepingClear:
+    """The last goal is reached with a vessel closing: the service keeps clear of ``mmsi``
+    (the nearest closing) before its HOLD instead of stopping in the vessel's path."""
+
+    mmsi: str
+
+
+@dataclass(frozen=True, slots=True)
+class GoalHold:
+    """The HOLD at the last goal after keeping clear for ``kept_s``: ``mmsi`` is clear, or
+    (``limited``) still closing when the bound ran out."""
+
+    mmsi: str
+    kept_s: float
+    limited: bool = False
+
+
+@dataclass(frozen=True, slots=True)
 class MarginCut:
     """In a charted channel the safety margin kept round vessel ``mmsi`` is cut to
     ``margin_m`` (planning/lanes.py: speed first, then the margin, never the outline)."""
@@ -166,7 +184,7 @@ class MarginRestored:
 
 IntentEvent = (Engaged | Yielded | AvoidStart | SideChange | AvoidEnd | FailsafeEnter
                | FailsafeClear | GoalReached | Behind | Stopping | MissionChanged | Overridden
-               | KeepingClear | MarginCut | MarginRestored)
+               | KeepingClear | GoalKeepingClear | GoalHold | MarginCut | MarginRestored)
 
 
 def fit(text: str) -> str:
@@ -220,6 +238,12 @@ def describe(event: IntentEvent) -> StatusLine:
         case KeepingClear(what, mmsi, range_m):
             return StatusLine(WARNING, fit(f"{what.capitalize()}: keep clear of {mmsi} "
                                            f"({_metres(range_m)}), then HOLD"))
+        case GoalKeepingClear(mmsi):
+            return StatusLine(WARNING, fit(f"Goal reached: keep clear of {mmsi}, then HOLD"))
+        case GoalHold(mmsi, kept_s, limited):
+            if limited:
+                return StatusLine(WARNING, fit(f"Limit {kept_s:.0f}s: HOLD with {mmsi} closing"))
+            return StatusLine(INFO, fit(f"Clear of {mmsi} after {kept_s:.0f}s: HOLD, all done"))
         case MarginCut(mmsi, margin_m):
             return StatusLine(WARNING, fit(f"Margin to {mmsi} cut to {_metres(margin_m)} "
                                            "(channel)"))

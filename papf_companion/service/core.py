@@ -133,6 +133,9 @@ class GuidanceCore:
             pieces, self.out, self.status, self.report, self.failsafe,
             KeepClearEpisode(KeepClear(g.keep_clear_max_s, cfg.planner.cruise_speed_mps,
                                        cfg.planner.min_speed_mps), self.out, self.report),
+            KeepClearEpisode(KeepClear(g.last_goal_keep_clear_max_s,
+                                       cfg.planner.cruise_speed_mps, cfg.planner.min_speed_mps),
+                             self.out, self.report, at_goal=True),
             at_last_goal_hold=g.at_last_goal == "hold", on_finished=self._finished)
         mission_goals = cfg.goals.source == "mission"
         self.mission_follow = MissionFollow(self.out, self.setup, self.report)

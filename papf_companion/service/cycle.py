@@ -8,6 +8,10 @@ pieces it is given; this module only orders them and steers on what they decided
     -> requests -> keep-up gap cause -> Steering.step -> reached / planner cause
     (a planner HOLD with a vessel closing: KeepClearEpisode first) -> Commander.steer
 
+The HOLD at the last goal is asked the same question: with a vessel closing the goal is
+reached but not yet finished; the cycles that follow steer the second episode's course (the
+planner still runs, on the last goal, for the picture) until it holds.
+
 A cause becomes a failsafe episode and a HOLD request in `Failsafe.episode`
 (service.failsafe); what is told and logged about it, in `Reporter` (service.reporting).
 """
@@ -21,13 +25,14 @@ from papf_companion.estimation.ownship import OwnShipEstimate
 from papf_companion.guidance.arming import ArmingWatch
 from papf_companion.guidance.commanding import Commander
 from papf_companion.guidance.engagement import GUIDED, Engagement, EngagementPolicy
-from papf_companion.guidance.goals import GoalKeeper
+from papf_companion.guidance.goals import GoalKeeper, GoalQueue
+from papf_companion.guidance.keep_clear import KeepClearStep
 from papf_companion.guidance.outputs import Outbox
 from papf_companion.guidance.safety import PLANNER_HOLD_STATUSES, SafetyLayer
 from papf_companion.guidance.steering import PlanStep, Steering
 from papf_companion.mavlink.vehicle import VehicleLink
 from papf_companion.operator import intent as said
-from papf_companion.planning import Status
+from papf_companion.planning import Goal, Status
 from papf_companion.service.failsafe import CauseCheck, Failsafe
 from papf_companion.service.keep_clear_episode import KeepClearEpisode
 from papf_companion.service.keepup import KeepUp
@@ -57,7 +62,8 @@ class Pieces:
 
 class GuidanceCycle:
     def __init__(self, p: Pieces, out: Outbox, status: ServiceStatus, report: Reporter,
-                 failsafe: Failsafe, keep_clear: KeepClearEpisode, *,
+                 failsafe: Failsafe, keep_clear: KeepClearEpisode,
+                 goal_clear: KeepClearEpisode, *,
                  at_last_goal_hold: bool, on_finished: Callable[[float], None]) -> None:
         self.p = p
         self.out = out
@@ -66,6 +72,10 @@ class GuidanceCycle:
         self.failsafe = failsafe
         self.keep_clear = keep_clear
         """Before a planner HOLD with a vessel closing: keep clear first (0 s: hold at once)."""
+        self.goal_clear = goal_clear
+        """Before the HOLD at the last goal with a vessel closing: the same, its own bound."""
+        self._finishing: tuple[GoalQueue, Goal] | None = None
+        """The last goal, reached, while keeping clear before its HOLD (and its queue)."""
         self.at_last_goal_hold = at_last_goal_hold
         self.on_finished = on_finished
         """Called at the vehicle time the last goal is reached (the core leaves if asked)."""
@@ -125,7 +135,7 @@ class GuidanceCycle:
         # HOLD is ours to ask for only while we are the ones steering this vehicle: a vehicle
         # found in GUIDED when we start, before we ever commanded it, is left alone.
         ours = in_guided and self.has_steered
-        goal = p.goals.current
+        goal = p.goals.current or self._finishing_goal(now)
         wp_speed = p.params.wp_speed_mps(now)
         ready = not cause and goal is not None and wp_speed is not None
         vehicle_ready = (p.arming.vehicle_ready(p.link.readiness(), now)
@@ -141,6 +151,11 @@ class GuidanceCycle:
             self._requests(decision, now)
         if not decision.steer or goal is None or st.finished or wp_speed is None:
             self.keep_clear.end(now, "steering stopped")
+            if self._finishing is not None and not (in_guided and st.armed):
+                # the operator took the boat while we kept clear at the last goal: it is
+                # theirs now, and the goals are done
+                self.goal_clear.end(now, f"steering stopped: mode {st.mode}")
+                self._finish(now, "", kept_clear=True)
             st.engaged = False
             # A cause that appears while not steering is still an episode worth reporting,
             # but a vehicle outside GUIDED is the operator's: never ask it for HOLD.
@@ -165,9 +180,12 @@ class GuidanceCycle:
         self.out.defer(now, "plan", **plan_record(out, est.x_m, est.y_m, step.encounters),
                        hull_clearance_m=_metres(step.hull_clearance_m))
         st.planner_status = out.status.value
+        if self._finishing is not None:
+            self._keep_clear_at_goal(now, step, est, wp_speed, in_guided)
+            return
         if out.status is Status.REACHED:
             self.keep_clear.end(now, "goal reached")
-            self._goal_reached(now)
+            self._goal_reached(now, step, est, wp_speed, in_guided)
             return
         reason = out.reason
         if out.status.value in PLANNER_HOLD_STATUSES and not out.bad_input:
@@ -215,10 +233,12 @@ class GuidanceCycle:
             self.on_target(heading_enu_rad, now)
         self.report.behind(p.keepup.target_sent(now), now)
 
-    def _goal_reached(self, now: float) -> None:
+    def _goal_reached(self, now: float, step: PlanStep, est: OwnShipEstimate,
+                      wp_speed: float, in_guided: bool) -> None:
         queue = self.p.goals.queue
         assert queue is not None
         idx = queue.index
+        goal = queue.current
         nxt = queue.mark_reached(now)
         st = self.status
         st.goals_reached = len(queue.reached_at_s)
@@ -227,17 +247,62 @@ class GuidanceCycle:
         self.out.log(now, "goal", index=idx, state="reached",
                      next=None if nxt is None else {"x_m": nxt.x_m, "y_m": nxt.y_m})
         self.report.intent(now, "goal_reached", f"goal {idx + 1} reached", value=float(idx))
-        if nxt is None:
-            st.finished = True
-            st.engaged = False
-            self.has_steered = False
-            self.out.log(now, "finished", goals_reached=st.goals_reached)
-            self.report.intent(now, "finished", f"all {st.goals_reached} goals reached")
-            if self.at_last_goal_hold:
-                self.failsafe.request_hold(now, "last goal reached")
-        self.report.tell(said.GoalReached(idx + 1, len(queue.goals)), now)
-        if nxt is None:
-            self.on_finished(now)
+        if nxt is not None:
+            self.report.tell(said.GoalReached(idx + 1, len(queue.goals)), now)
+            return
+        if self.at_last_goal_hold:
+            # A vessel closing: not a HOLD in its path, keep clear first (told as it starts)
+            assert goal is not None
+            self._finishing = (queue, goal)
+            self._keep_clear_at_goal(now, step, est, wp_speed, in_guided)
+        else:
+            self._finish(now, "")
+
+    def _keep_clear_at_goal(self, now: float, step: PlanStep, est: OwnShipEstimate,
+                            wp_speed: float, in_guided: bool) -> None:
+        """At the last goal: steer clear of a closing vessel, or hold (then finished)."""
+        k = self.goal_clear.step(now, step, est, status=Status.REACHED.value,
+                                 cause="last goal reached")
+        if k.hold:
+            self._finish(now, k.reason, kept=k)
+            return
+        self._steer(now, k.heading_enu_rad, k.speed_mps, wp_speed, in_guided, kept_clear=True)
+
+    def _finishing_goal(self, now: float) -> Goal | None:
+        """The last goal while keeping clear before its HOLD (None: not doing so; new goals
+        end it, as they do a finished voyage)."""
+        if self._finishing is None:
+            return None
+        queue, goal = self._finishing
+        if queue is self.p.goals.queue:
+            return goal
+        self._finishing = None
+        self.goal_clear.end(now, "new goals")
+        return None
+
+    def _finish(self, now: float, hold_reason: str, *, kept: KeepClearStep | None = None,
+                kept_clear: bool = False) -> None:
+        """All goals done: HOLD if `hold_reason` (asked for), the `finished` record, told."""
+        self._finishing = None
+        st = self.status
+        queue = self.p.goals.queue
+        assert queue is not None
+        st.finished = True
+        st.engaged = False
+        self.has_steered = False
+        fields = {} if kept is None or kept.kept_s <= 0.0 else {
+            "kept_clear_s": round(kept.kept_s, 1), "hold_reason": kept.reason}
+        self.out.log(now, "finished", goals_reached=st.goals_reached, **fields)
+        self.report.intent(now, "finished", f"all {st.goals_reached} goals reached")
+        if hold_reason:
+            self.failsafe.request_hold(now, hold_reason)
+        if fields and kept is not None:
+            names = ", ".join(self.goal_clear.contacts) or "traffic"
+            limited = kept.kept_s >= self.goal_clear.keep_clear.max_s
+            self.report.tell(said.GoalHold(names, kept.kept_s, limited), now)
+        elif not kept_clear:
+            self.report.tell(said.GoalReached(len(queue.goals), len(queue.goals)), now)
+        self.on_finished(now)
 
 
 def _metres(value: float | None) -> float | None:

@@ -132,13 +132,15 @@ def run_loop(tmp: Path, scenario: str | Path, *, speedup: float | None = None,
              during: Callable[[SitlProcess, subprocess.Popen[str]], dict[str, Any]] | None = None,
              before: Callable[[SitlProcess], None] | None = None,
              connect_port: Callable[[int], int] | None = None,
-             sitl_args: tuple[str, ...] = ()) -> LoopResult:
+             sitl_args: tuple[str, ...] = (), exit_when_done: bool = True) -> LoopResult:
     """Run one voyage; `during` runs in the test while both processes live (its dict is kept).
 
     `speedup` None (the default) runs the simulator in lockstep with the service.
 
     `connect_port` maps the simulator's port to the one the service should use (a proxy).
-    The service is given --exit-when-done; a run that does not finish is stopped after
+    The service is given --exit-when-done (unless `exit_when_done` is False: it then stays
+    after its last goal, answering the lockstep, so the simulator's world goes on until `during`
+    stops it); a run that does not finish is stopped after
     `max_wall_s` (in lockstep at least LOCKSTEP_HANG_GUARD_S) with SIGTERM (then its exit code
     must still be 0).
     """
@@ -165,8 +167,8 @@ def run_loop(tmp: Path, scenario: str | Path, *, speedup: float | None = None,
         cfg_path = out / "service.yaml"
         cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
         service = subprocess.Popen(
-            [str(BIN / "papf-companion"), "run", "--config", str(cfg_path), "--exit-when-done",
-             "--quiet", "--log-dir", str(out)],
+            [str(BIN / "papf-companion"), "run", "--config", str(cfg_path),
+             *(("--exit-when-done",) if exit_when_done else ()), "--quiet", "--log-dir", str(out)],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         if during is not None:
             extra = during(sitl, service) or {}

@@ -64,6 +64,10 @@ class GuidanceConfig:
     """A planner HOLD (stall, no way through, unreachable goal) with a vessel closing: keep
     clear of it for at most this long before holding (guidance/keep_clear.py); 0: hold at
     once."""
+    last_goal_keep_clear_max_s: float = 120.0
+    """The last goal reached (`at_last_goal: hold`) with a vessel closing: keep clear of it
+    for at most this long before the HOLD, so the boat does not stop in its path; 0: hold at
+    once."""
 
 
 def parse_keepup(sec: Section | None, period_s: float) -> KeepUpConfig:
@@ -110,6 +114,9 @@ def parse_guidance(sec: Section | None) -> GuidanceConfig:
         ),
         keep_clear_max_s=sec.number("keep_clear_max_s", d.keep_clear_max_s, min_value=0.0,
                                     max_value=3600.0),
+        last_goal_keep_clear_max_s=sec.number(
+            "last_goal_keep_clear_max_s", d.last_goal_keep_clear_max_s, min_value=0.0,
+            max_value=3600.0),
     )
     if out.mode == "shadow" and out.engagement == "takeover":
         sec.fail("engagement", "takeover changes the mode and arms, which shadow mode never does",

@@ -16,6 +16,9 @@ EVERY_EVENT = [
     it.GoalReached(2, 3), it.GoalReached(3, 3), it.Behind("targets 1.4 s apart"),
     it.Stopping("goals done"), it.MissionChanged(), it.MissionChanged(4),
     it.MarginCut(235000001, 11.4), it.MarginRestored(235000001),
+    it.GoalKeepingClear("235000001"), it.GoalHold("235000001", 82.4),
+    it.GoalHold("235000001", 3600.0, limited=True),
+    it.GoalHold("235000001, 235000002", 3600.0, limited=True),
 ]
 
 
@@ -57,6 +60,18 @@ def test_other_texts() -> None:
     assert describe(it.MarginRestored(235000001)).text == "Margin to 235000001 restored"
     assert describe(it.AvoidStart(9, "crossing_give_way", "astern", float("nan"))).text == \
         "Avoid 9 crossing: astern, CPA ?"
+
+
+def test_the_last_goal_kept_clear_of_before_its_hold() -> None:
+    start = describe(it.GoalKeepingClear("235000001"))
+    assert (start.text, start.severity) == ("Goal reached: keep clear of 235000001, then HOLD",
+                                            it.WARNING)
+    clear = describe(it.GoalHold("235000001", 82.4))
+    assert (clear.text, clear.severity) == ("Clear of 235000001 after 82s: HOLD, all done",
+                                            it.INFO)
+    bound = describe(it.GoalHold("235000001", 120.0, limited=True))
+    assert (bound.text, bound.severity) == ("Limit 120s: HOLD with 235000001 closing",
+                                            it.WARNING)
 
 
 def test_same_text_not_repeated_within_repeat_s() -> None:

@@ -83,6 +83,12 @@ def test_connect_overrides_the_url_and_is_checked() -> None:
         ("guidance: {arm_retry_s: 0.1}\n", "guidance.arm_retry_s", "out of range"),
         ("guidance: {arm_retry_s: 10, arm_retry_max_s: 5}\n", "guidance.arm_retry_max_s",
          "shorter than arm_retry_s"),
+        ("guidance: {last_goal_keep_clear_max_s: -5}\n", "guidance.last_goal_keep_clear_max_s",
+         "allowed range [0, 3600]"),
+        ("guidance: {last_goal_keep_clear_max_s: 7200}\n",
+         "guidance.last_goal_keep_clear_max_s", "out of range"),
+        ("guidance: {last_goal_keep_clear_max_s: soon}\n",
+         "guidance.last_goal_keep_clear_max_s", "must be a number"),
     ],
 )
 def test_bad_values_name_the_key(tmp_path: Path, extra: str, key: str, fragment: str) -> None:
