@@ -6,7 +6,8 @@ vessel would come within its clear CPA if we stopped or held on (`seamanship.clo
 the service keeps manoeuvring on the (course, speed) of `seamanship.clear_away` instead, says
 so, and holds once no vessel is closing, or when `max_s` has passed (the bound stated in
 config, `guidance.keep_clear_max_s`). Courses that run into the chart within `lookahead_s`
-are left out.
+are left out. The HOLD at the last goal is asked the same (status "reached", its own bound,
+`guidance.last_goal_keep_clear_max_s`; service/cycle.py).
 
 Not for data or link failures: stale or invalid own-ship data, a lost link, non-finite
 planner inputs hold at once (a manoeuvre on them would be blind). Pure: the caller passes

@@ -72,6 +72,10 @@ def test_the_last_goal_keeps_clear_of_a_vessel_closing_on_it_before_the_hold(
     assert not held.events_of("keep_clear")
     assert [e["reason"] for e in hold_requests(held)] == ["last goal reached"]
     assert held.min_distance_m(f"vessel:{MMSI}") < VESSEL_SAFETY_RADIUS_M
+    print(f"\nlast goal reached at {reached[0]['t_s']:.1f} s, HOLD asked at "
+          f"{holds[0]['t_s']:.1f} s, HOLD in the HEARTBEAT at {modes[0]['t_s']:.1f} s; "
+          f"closest hull to hull {result.min_distance_m(f'vessel:{MMSI}'):.1f} m "
+          f"(holding at once: {held.min_distance_m(f'vessel:{MMSI}'):.1f} m)")
 
 
 def test_exit_when_done_leaves_after_the_hold_that_follows_keeping_clear(

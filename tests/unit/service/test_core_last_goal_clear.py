@@ -176,3 +176,16 @@ def test_the_operator_taking_the_boat_ends_keeping_clear_without_a_hold(
     assert d.holds() == [] and d.core.status.finished
     assert [r["state"] for r in d.records("keep_clear")] == ["start", "end"]
     assert d.records("keep_clear")[-1]["reason"] == "steering stopped: mode MANUAL"
+
+
+def test_stale_data_while_keeping_clear_at_the_goal_holds_at_once(tmp_path: Path) -> None:
+    d = GoalDriver(tmp_path)
+    d.start()
+    d.sail_to_goal()
+    assert d.reached_s() is not None and d.holds() == []
+    d.t_s += 5.0  # positions stop: no manoeuvre on stale data
+    d.give(heartbeat())
+    d.outputs.append(d.core.tick(d.time()))
+    fails = [r for r in d.records("failsafe") if r["state"] == "start"]
+    assert len(fails) == 1 and "stale" in fails[0]["reason"]
+    assert len(d.holds()) == 1
