@@ -62,10 +62,11 @@ class Engaged:
 @dataclass(frozen=True, slots=True)
 class Yielded:
     """The service stopped steering because ``by`` (operator | vehicle | failsafe) changed
-    the mode to ``mode``."""
+    the mode to ``mode``, or (``disarmed``) disarmed the vehicle."""
 
     mode: str
     by: str = "operator"
+    disarmed: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -210,8 +211,9 @@ def describe(event: IntentEvent) -> StatusLine:
     match event:
         case Engaged(goal, goals, mode):
             return StatusLine(NOTICE, fit(f"Engaged: {mode}, goal {goal}/{goals}"))
-        case Yielded(mode, by):
-            return StatusLine(NOTICE, fit(f"Yielded to {mode} ({by})"))
+        case Yielded(mode, by, disarmed):
+            return StatusLine(NOTICE, fit(f"Yielded: disarmed ({by})" if disarmed else
+                                          f"Yielded to {mode} ({by})"))
         case AvoidStart(mmsi, encounter, side, cpa_m):
             words = ENCOUNTER_WORDS.get(encounter, encounter.replace("_", " "))
             return StatusLine(NOTICE, fit(f"Avoid {mmsi} {words}: "

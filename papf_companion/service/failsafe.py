@@ -106,6 +106,10 @@ class Failsafe:
     def request_hold(self, now: float, why: str, *, failsafe: bool = False) -> None:
         if self.commander.target is None or not self.link.connected:
             return
+        if self.commander.shadow:
+            # decided, not sent: the record says so (a shadow run moves nothing)
+            self.out.log(now, "request", mode=HOLD, reason=why, sent=False, shadow=True)
+            return
         self.engagement.note_request(HOLD, now)
         self.out.send_all(self.commander.request_hold(now, self.hold_confirm_s))
         self.out.log(now, "request", mode=HOLD, reason=why)

@@ -76,6 +76,10 @@ class LinkEvents:
             self.status.armed = event.armed
             operator = p.engagement.on_armed_changed(event.armed, now)
             log(now, "armed", armed=event.armed, by="operator" if operator else "vehicle")
+            if operator and (self.status.engaged or self.cycler.has_steered) \
+                    and not p.commander.shadow:
+                self.report.tell(said.Yielded(self.status.mode or "", "operator",
+                                              disarmed=True), now)
             if operator:
                 self.cycler.has_steered = False
         elif isinstance(event, ev.CommandResult):

@@ -8,7 +8,7 @@ from papf_companion.operator import intent as it
 from papf_companion.operator.intent import IntentComposer, RateRules, describe
 
 EVERY_EVENT = [
-    it.Engaged(1, 3), it.Yielded("MANUAL", "operator"),
+    it.Engaged(1, 3), it.Yielded("MANUAL", "operator"), it.Yielded("GUIDED", disarmed=True),
     it.AvoidStart(235000001, "head_on", "port", 42.4), it.SideChange(235000001, "port",
                                                                      "starboard"),
     it.AvoidEnd(235000001, 38.0), it.AvoidEnd(235000001),
@@ -54,6 +54,7 @@ def test_other_texts() -> None:
     assert describe(it.Engaged(1, 3)).text == "Engaged: GUIDED, goal 1/3"
     assert describe(it.SideChange(7, "port", "starboard")).text == "Avoid 7: now port (was stbd)"
     assert describe(it.GoalReached(3, 3)).text == "Goal 3/3 reached, all done"
+    assert describe(it.Yielded("GUIDED", disarmed=True)).text == "Yielded: disarmed (operator)"
     assert describe(it.MissionChanged(1)).text == "Mission reloaded: 1 goal"
     assert describe(it.MarginCut(235000001, 11.4)).text == \
         "Margin to 235000001 cut to 11m (channel)"

@@ -29,6 +29,23 @@ def test_engaging_and_the_operator_taking_over_are_told(tmp_path: Path) -> None:
     assert texts(d)[-1] == "Yielded to MANUAL (operator)"
 
 
+def test_the_operator_disarming_is_told_as_a_yield(tmp_path: Path) -> None:
+    d = Driver(tmp_path)
+    d.start()
+    d.sail(10)
+    d.give(heartbeat(armed=False))  # still GUIDED, disarmed by the operator
+    assert [e["by"] for e in d.logs("armed") if e["armed"] is False] == ["operator"]
+    assert texts(d)[-1] == "Yielded: disarmed (operator)"
+
+
+def test_a_disarm_in_shadow_mode_is_not_told_as_a_yield(tmp_path: Path) -> None:
+    d = Driver(tmp_path, shadow=True)
+    d.start()
+    d.sail(10)
+    d.give(heartbeat(armed=False))
+    assert texts(d) == ["Engaged: SHADOW, goal 1/1"]
+
+
 def test_figures_come_once_a_vehicle_second_with_the_goal_distance(tmp_path: Path) -> None:
     d = Driver(tmp_path)
     d.start()

@@ -137,6 +137,12 @@ def test_shadow_mode_decides_and_logs_but_sends_nothing_that_moves_the_vehicle(
         [f["reason"] for f in live.logs("failsafe")]
     assert shadow.core.keepup.targets_sent == live.core.keepup.targets_sent > 0
     assert shadow.sent("HEARTBEAT")  # the companion still says it is there
+    # the HOLD the failsafe would ask for is logged as decided, not sent
+    live_holds = [r for r in live.logs("request") if r.get("mode") == "HOLD"]
+    shadow_holds = [r for r in shadow.logs("request") if r.get("mode") == "HOLD"]
+    assert len(live_holds) == 1 and "sent" not in live_holds[0]
+    assert [(r["reason"], r["sent"], r["shadow"]) for r in shadow_holds] == \
+        [(live_holds[0]["reason"], False, True)]
 
 
 def test_an_extra_failsafe_cause_stops_steering_and_asks_for_hold(tmp_path) -> None:
