@@ -78,7 +78,8 @@ class GuidanceCycle:
         """The last goal, reached, while keeping clear before its HOLD (and its queue)."""
         self.at_last_goal_hold = at_last_goal_hold
         self.on_finished = on_finished
-        """Called at the vehicle time the last goal is reached (the core leaves if asked)."""
+        """Called at the vehicle time the voyage finishes: the last goal reached and any
+        keep-clear before its HOLD done (the core leaves if asked)."""
         self.on_target: Callable[[float, float], None] | None = None
         """Told (heading_enu_rad, now_s) of each target sent (the override detector)."""
         self.has_steered = False
@@ -135,7 +136,9 @@ class GuidanceCycle:
         # HOLD is ours to ask for only while we are the ones steering this vehicle: a vehicle
         # found in GUIDED when we start, before we ever commanded it, is left alone.
         ours = in_guided and self.has_steered
-        goal = p.goals.current or self._finishing_goal(now)
+        goal = p.goals.current
+        if goal is None:
+            goal = self._finishing_goal(now)
         wp_speed = p.params.wp_speed_mps(now)
         ready = not cause and goal is not None and wp_speed is not None
         vehicle_ready = (p.arming.vehicle_ready(p.link.readiness(), now)
@@ -155,7 +158,7 @@ class GuidanceCycle:
                 # the operator took the boat while we kept clear at the last goal: it is
                 # theirs now, and the goals are done
                 self.goal_clear.end(now, f"steering stopped: mode {st.mode}")
-                self._finish(now, "", kept_clear=True)
+                self._finish(now, "", taken=True)
             st.engaged = False
             # A cause that appears while not steering is still an episode worth reporting,
             # but a vehicle outside GUIDED is the operator's: never ask it for HOLD.
@@ -281,8 +284,10 @@ class GuidanceCycle:
         return None
 
     def _finish(self, now: float, hold_reason: str, *, kept: KeepClearStep | None = None,
-                kept_clear: bool = False) -> None:
-        """All goals done: HOLD if `hold_reason` (asked for), the `finished` record, told."""
+                taken: bool = False) -> None:
+        """All goals done: HOLD if `hold_reason` (asked for), the `finished` record, told
+        (`kept`: the keep-clear's last step; `taken`: the operator has the boat, nothing more
+        is told)."""
         self._finishing = None
         st = self.status
         queue = self.p.goals.queue
@@ -300,7 +305,7 @@ class GuidanceCycle:
             names = ", ".join(self.goal_clear.contacts) or "traffic"
             limited = kept.kept_s >= self.goal_clear.keep_clear.max_s
             self.report.tell(said.GoalHold(names, kept.kept_s, limited), now)
-        elif not kept_clear:
+        elif not taken:
             self.report.tell(said.GoalReached(len(queue.goals), len(queue.goals)), now)
         self.on_finished(now)
 
