@@ -17,8 +17,11 @@ import select
 import signal
 import threading
 import time
+import warnings
 from pathlib import Path
 from typing import Any
+
+from papf_companion.analysis.lean_import import import_without
 
 JOB_TIMEOUT_S = 120.0
 """How long the figures may take once handed over before the drawing process is given up."""
@@ -47,8 +50,9 @@ def _skip_artist_docs() -> None:
         martist.kwdoc = lambda artist: ""
 
 
-def _deferred(name: str) -> None:
-    """Load module `name` only when one of its attributes is first used.
+def _deferred(name: str, functions: tuple[str, ...] = ()) -> None:
+    """Load module `name` only when one of its attributes is first used, or one of its
+    `functions` first called (those a module takes a reference to as it is imported).
 
     For a module that is imported at the top of another but used only inside functions.
     (`importlib.util.LazyLoader` does not help: the import statement itself loads it.)
@@ -60,32 +64,48 @@ def _deferred(name: str) -> None:
     if name in sys.modules:
         return
 
+    def load() -> Any:
+        if sys.modules.get(name) is stub:
+            del sys.modules[name]
+        return importlib.import_module(name)
+
     class Deferred(types.ModuleType):
         def __getattr__(self, attr: str) -> Any:
-            if sys.modules.get(name) is self:
-                del sys.modules[name]
-            return getattr(importlib.import_module(name), attr)
+            return getattr(load(), attr)
 
     parent, _, child = name.rpartition(".")
     stub = Deferred(name)
+    for function in functions:
+        def call(*args: Any, _function: str = function, **kwargs: Any) -> Any:
+            return getattr(load(), _function)(*args, **kwargs)
+
+        setattr(stub, function, call)
     sys.modules[name] = stub
     if parent:
         setattr(importlib.import_module(parent), child, stub)
 
 
 def _imports() -> None:
+    # Modules matplotlib imports at its top but uses only for what these figures never do,
+    # loaded if ever used: EXIF tag tables (Pillow reads them for photographs' metadata),
+    # dateutil's date parser (for axes of date strings) and the Adobe glyph names (for TeX
+    # fonts), together about a tenth of the import.
+    _deferred("PIL.ExifTags")
+    _deferred("dateutil.parser", ("parse",))  # matplotlib.dates vectorizes `parse`
+    _deferred("fontTools.agl")
     import matplotlib
 
     matplotlib.use("Agg")
     _skip_artist_docs()
-    # Adobe glyph names, which matplotlib reads only for TeX (dvi) fonts: building their
-    # tables is a tenth of the import.
-    _deferred("fontTools.agl")
     import matplotlib.backends.backend_agg
     import matplotlib.collections
-    import matplotlib.figure
     import matplotlib.lines
     import matplotlib.patches
+
+    # and the 3D axes, which matplotlib.projections registers when they import
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "Unable to import Axes3D")
+        import_without("matplotlib.figure", "mpl_toolkits.mplot3d")
 
     import papf_companion.analysis.series_drawing
     import papf_companion.analysis.track_drawing  # noqa: F401
@@ -131,20 +151,50 @@ def reap(pid: int, wait_s: float) -> None:
         time.sleep(0.005)
 
 
-def draw(jobs: list[tuple[str, Any, Path]]) -> None:
-    """Write each ("timeseries" | "track", plan, path) figure."""
+def draw(jobs: list[tuple[str, Any, Path]], frames: dict[str, Any] | None = None) -> None:
+    """Write each ("timeseries" | "track", plan, path) figure, on its frame in `frames` (see
+    `_frames`) if there is one."""
     from papf_companion.analysis.series_drawing import draw_timeseries, save_png
     from papf_companion.analysis.track_drawing import draw_track
 
+    frames = {} if frames is None else frames
     for kind, plan, path in jobs:
-        save_png(draw_timeseries(plan) if kind == "timeseries" else draw_track(plan), path)
+        frame = frames.pop(kind, None)  # a frame is filled in once
+        fig = (draw_timeseries(plan, frame) if kind == "timeseries"
+               else draw_track(plan, frame))
+        save_png(fig, path)
 
 
-def _draw_apart(jobs: list[tuple[str, Any, Path]]) -> None:
+TICKS_AHEAD = 10
+"""Ticks made per axis ahead of time (the figures draw 6 to 9 on each)."""
+
+
+def _frames(ready: Any) -> dict[str, Any]:
+    """While the log is still being read (until `ready()`), build what of the figures does not
+    depend on it: both frames, their ticks, then the fonts. Stops as soon as the plans are
+    there: each step would be done by the drawing anyway, the last two only partly."""
+    from papf_companion.analysis.series_drawing import make_ticks, timeseries_frame
+    from papf_companion.analysis.track_drawing import track_frame
+
+    frames: dict[str, Any] = {}
+    for kind, build in (("timeseries", timeseries_frame), ("track", track_frame)):
+        if ready():
+            return frames
+        frames[kind] = build()
+    for fig in frames.values():
+        if ready():
+            return frames
+        make_ticks(fig, TICKS_AHEAD)
+    if not ready():
+        _warm_up()
+    return frames
+
+
+def _draw_apart(jobs: list[tuple[str, Any, Path]], frames: dict[str, Any]) -> None:
     """Draw the first figure in a forked copy of this process and the rest here: on two cores
     both figures take the time of the slower one. Errors are raised here either way."""
     if len(jobs) < 2 or threading.active_count() != 1:  # this process is single-threaded
-        draw(jobs)
+        draw(jobs, frames)
         return
     read_fd, write_fd = os.pipe()
     pid = os.fork()
@@ -152,14 +202,14 @@ def _draw_apart(jobs: list[tuple[str, Any, Path]]) -> None:
         os.close(read_fd)
         status = 0
         try:
-            draw(jobs[:1])
+            draw(jobs[:1], frames)
         except BaseException as exc:
             os.write(write_fd, pickle.dumps(exc))
             status = 1
         os._exit(status)
     os.close(write_fd)
     try:
-        draw(jobs[1:])
+        draw(jobs[1:], frames)
     finally:
         with os.fdopen(read_fd, "rb") as report:
             text = report.read()
@@ -168,10 +218,10 @@ def _draw_apart(jobs: list[tuple[str, Any, Path]]) -> None:
         raise pickle.loads(text)
 
 
-def _reply(jobs: Any) -> Any:
+def _reply(jobs: Any, frames: dict[str, Any]) -> Any:
     """What the drawing process sends back: None when both PNGs are written."""
     try:
-        _draw_apart(jobs)
+        _draw_apart(jobs, frames)
     except OSError as exc:
         return ("OSError", exc.errno, exc.strerror or str(exc), exc.filename)
     except Exception as exc:  # reported to, and raised in, the main process
@@ -180,17 +230,16 @@ def _reply(jobs: Any) -> Any:
 
 
 def _serve(jobs_fd: int, reply_fd: int) -> None:
-    """The drawing process: import, warm up while the log is read, draw what it is sent."""
+    """The drawing process: import, prepare while the log is read, draw what it is sent."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # told to stop, it stops (whatever it inherited)
     _imports()
-    if not select.select([jobs_fd], [], [], 0)[0]:  # still reading the log: load the fonts
-        _warm_up()
+    frames = _frames(lambda: bool(select.select([jobs_fd], [], [], 0)[0]))
     with os.fdopen(jobs_fd, "rb") as src:
         data = src.read()
     if not data:  # the main process stopped early
         return
-    reply = _reply(pickle.loads(data))
+    reply = _reply(pickle.loads(data), frames)
     with os.fdopen(reply_fd, "wb") as dst:
         dst.write(pickle.dumps(reply))
 

@@ -142,24 +142,47 @@ SERIES_COLUMNS = 770
 """Pixel columns of the time axis: what a drawn series is decimated to."""
 
 
-def draw_timeseries(p: SeriesPlan) -> Any:
-    """The heading and speed figure (a matplotlib Figure, no pyplot) of a plan."""
+def timeseries_frame() -> Any:
+    """The heading and speed figure before any data: the figure, its two axes (time shared),
+    grid, tick sizes and axis labels. The drawing process builds it while the log is still
+    being read; `draw_timeseries` fills it in."""
     from matplotlib.figure import Figure
 
     w, h = SERIES_SIZE_PX
     fig = Figure(figsize=(w / 100, h / 100), dpi=100)
     ax_h = fig.add_axes((74 / w, 1 - 300 / h, 756 / w, 266 / h))
     ax_v = fig.add_axes((74 / w, 1 - 572 / h, 756 / w, 254 / h), sharex=ax_h)
-    ax_h.set_xlim(*p.xlim)
-    ax_h.set_ylim(*p.heading_ylim)
-    ax_v.set_ylim(*p.speed_ylim)
-    ht = np.arange(p.heading_ylim[0], p.heading_ylim[1] + 1.0, 45.0)
-    ax_h.set_yticks(ht, [COMPASS.get(int(v), f"{v % 360:.0f}") for v in ht])
     ax_h.tick_params(labelbottom=False)
     for ax in (ax_h, ax_v):
         ax.grid(True, color="#dddddd", lw=0.6)
         ax.set_axisbelow(True)
         ax.tick_params(labelsize=8)
+    ax_h.set_ylabel("heading (deg, compass)", fontsize=9)
+    ax_v.set_ylabel("speed (m/s)", fontsize=9)
+    ax_v.set_xlabel("time since the start of the log (s, vehicle clock)", fontsize=8)
+    return fig
+
+
+def make_ticks(fig: Any, count: int) -> None:
+    """Create `count` ticks on every axis of a frame ahead of time (they are made as the
+    figure is drawn otherwise, several milliseconds each); unused ones are not drawn."""
+    for ax in fig.axes:
+        ax.xaxis.get_major_ticks(count)
+        ax.yaxis.get_major_ticks(count)
+
+
+def draw_timeseries(p: SeriesPlan, frame: Any = None) -> Any:
+    """The heading and speed figure (a matplotlib Figure, no pyplot) of a plan, drawn on a
+    fresh `timeseries_frame()` unless one is given."""
+    fig = timeseries_frame() if frame is None else frame
+    w, h = SERIES_SIZE_PX
+    ax_h, ax_v = fig.axes
+    ax_h.set_xlim(*p.xlim)
+    ax_h.set_ylim(*p.heading_ylim)
+    ax_v.set_ylim(*p.speed_ylim)
+    ht = np.arange(p.heading_ylim[0], p.heading_ylim[1] + 1.0, 45.0)
+    ax_h.set_yticks(ht, [COMPASS.get(int(v), f"{v % 360:.0f}") for v in ht])
+    for ax in (ax_h, ax_v):
         _background(ax, p)
     if p.heading is not None:
         ax_h.plot(*decimate(*p.heading, p.xlim, SERIES_COLUMNS), color=ACHIEVED, lw=1.0,
@@ -177,9 +200,6 @@ def draw_timeseries(p: SeriesPlan) -> Any:
         if key in p.notes:
             ax.text(0.5, 0.5, p.notes[key], transform=ax.transAxes, ha="center", va="center",
                     fontsize=10, color="#555555")
-    ax_h.set_ylabel("heading (deg, compass)", fontsize=9)
-    ax_v.set_ylabel("speed (m/s)", fontsize=9)
-    ax_v.set_xlabel("time since the start of the log (s, vehicle clock)", fontsize=8)
     fig.text(74 / w, 1 - 10 / h, p.title, fontsize=9, fontweight="bold", va="top")
     kw = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "fontsize": 7.5,
           "frameon": False, "borderaxespad": 0.0}

@@ -53,15 +53,30 @@ class TrackPlan:
     contacts: list[ContactLine] = field(default_factory=list)
 
 
-def draw_track(p: TrackPlan) -> Any:
-    """The track figure (a matplotlib Figure, no pyplot) of a plan."""
+def track_frame() -> Any:
+    """The track figure before any data: the figure and its map axes with grid, tick sizes
+    and axis labels (built while the log is read; `draw_track` fills it in)."""
     from matplotlib.figure import Figure
 
     w, h = TRACK_SIZE_PX
     fig = Figure(figsize=(w / 100, h / 100), dpi=100)
-    fig.text(70 / w, 1 - 10 / h, p.title, fontsize=9, fontweight="bold", va="top")
     map_h = 590 / MAP_ASPECT
     ax = fig.add_axes((70 / w, 1 - (34 + map_h) / h, 590 / w, map_h / h))
+    ax.grid(True, color="#dddddd", lw=0.6)
+    ax.set_axisbelow(True)
+    ax.tick_params(labelsize=8)
+    ax.set_xlabel("east (m)", fontsize=8)
+    ax.set_ylabel("north (m)", fontsize=8)
+    return fig
+
+
+def draw_track(p: TrackPlan, frame: Any = None) -> Any:
+    """The track figure (a matplotlib Figure, no pyplot) of a plan, drawn on a fresh
+    `track_frame()` unless one is given."""
+    fig = track_frame() if frame is None else frame
+    w, h = TRACK_SIZE_PX
+    fig.text(70 / w, 1 - 10 / h, p.title, fontsize=9, fontweight="bold", va="top")
+    ax = fig.axes[0]
     if p.bounds is None:
         ax.set_axis_off()
         ax.text(0.5, 0.5, "no position in this log", transform=ax.transAxes, ha="center",
@@ -71,9 +86,6 @@ def draw_track(p: TrackPlan) -> Any:
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal", adjustable="box")
-    ax.grid(True, color="#dddddd", lw=0.6)
-    ax.set_axisbelow(True)
-    ax.tick_params(labelsize=8)
     for xy, name, (cx, cy) in p.obstacles:
         ax.fill(xy[:, 0], xy[:, 1], facecolor="#c8a165", alpha=0.8, edgecolor="#6b4f2a")
         ax.text(cx, cy, name, fontsize=7, color="#3b2a10", ha="center", va="center")
@@ -109,8 +121,6 @@ def draw_track(p: TrackPlan) -> Any:
         ax.text(0.01, 0.01, f"{p.far_contacts} AIS contact(s) with CPA over "
                 f"{CONTACT_VIEW_M:.0f} m not framed", transform=ax.transAxes, fontsize=7,
                 color="#555555")
-    ax.set_xlabel("east (m)", fontsize=8)
-    ax.set_ylabel("north (m)", fontsize=8)
     ax.legend(handles=legend_handles(p.legend), loc="upper left", bbox_to_anchor=(1.02, 1.0),
               fontsize=7.5, frameon=False, borderaxespad=0.0)
     return fig
