@@ -9,6 +9,11 @@ clock from start to exit, output thrown away.
                    (the default command: summary.json and the two figures)
     --no-figures   the same with --no-figures (summary.json only)
 
+Before timing, the project's modules are compiled to bytecode (`compileall`), as `pip install`
+does for an installed package and did for pymavlink's: with PYTHONDONTWRITEBYTECODE set, as in
+some shells and containers, each analyze run would otherwise recompile the project's sources
+(about 0.07 s of CPU a run) while mavlogdump's modules load compiled.
+
 Each repeat runs every (file, tool) triple once, in a fresh random order, so machine noise hits
 all alike; the figure per pair is the median over repeats. Messages are the records pymavlink
 decodes (BAD_DATA excluded), the same count for both tools. Throughput and the ratio to
@@ -26,6 +31,8 @@ it shown, since on small logs the start-up is a large part of either tool's time
 from __future__ import annotations
 
 import argparse
+import compileall
+import importlib.util
 import json
 import random
 import statistics
@@ -75,8 +82,18 @@ def one_record_log(path: Path) -> Path:
     return path
 
 
+def compile_project() -> Path:
+    """Write the bytecode of the papf_companion the commands will import (as an install does)."""
+    spec = importlib.util.find_spec("papf_companion")
+    assert spec is not None and spec.origin is not None
+    package = Path(spec.origin).parent
+    compileall.compile_dir(package, quiet=1)
+    return package
+
+
 def run(logs: list[Path], repeats: int) -> dict[str, object]:
     messages = {log.name: read_tlog(log).message_total for log in logs}
+    compile_project()
     rng = random.Random(SEED)
     with tempfile.TemporaryDirectory() as tmp:
         tmp_dir = Path(tmp)
