@@ -87,7 +87,15 @@ def run(args: argparse.Namespace) -> int:
     painter = None
     if not args.no_figures:
         # Numpy and the drawing modules (which import nothing else) are loaded before the
-        # drawing process is forked, so it shares them instead of importing them again.
+        # drawing process is forked, so it shares them instead of importing them again; so
+        # are the few modules both processes load later (numpy's masked arrays, which
+        # np.median and matplotlib both use; logging and hashlib, for pymavlink and
+        # matplotlib): the same CPU once instead of twice.
+        import hashlib  # noqa: F401
+        import logging  # noqa: F401
+
+        import numpy.ma  # noqa: F401
+
         import papf_companion.analysis.series_drawing
         import papf_companion.analysis.track_drawing  # noqa: F401
         from papf_companion.analysis.painter import Painter
