@@ -35,6 +35,7 @@ import compileall
 import importlib.util
 import json
 import random
+import resource
 import statistics
 import struct
 import subprocess
@@ -65,12 +66,20 @@ def command(tool: str, log: Path, out: Path) -> list[str]:
     return cmd if tool == "analyze" else [*cmd, "--no-figures"]
 
 
-def time_run(cmd: list[str]) -> float:
+CPU: dict[tuple[str, str], list[float]] = {}
+"""CPU seconds (user + system, the command and every process it started) per (file, tool)."""
+
+
+def time_run(cmd: list[str], cpu: list[float] | None = None) -> float:
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, check=False)
     elapsed = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed: {done.stderr.decode(errors='replace')}")
+    if cpu is not None:
+        cpu.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
     return elapsed
 
 
@@ -106,7 +115,8 @@ def run(logs: list[Path], repeats: int) -> dict[str, object]:
         for _ in range(repeats):
             rng.shuffle(items)
             for log, tool in items:
-                samples[(log.name, tool)].append(time_run(command(tool, log, tmp_dir / "o")))
+                cpu = CPU.setdefault((log.name, tool), [])
+                samples[(log.name, tool)].append(time_run(command(tool, log, tmp_dir / "o"), cpu))
     med = {k: statistics.median(v) for k, v in samples.items()}
     startup = {tool: med[(tiny.name, tool)] for tool in TOOLS}
     per_file = []
@@ -138,6 +148,11 @@ def run(logs: list[Path], repeats: int) -> dict[str, object]:
         result[f"{tool}_ratio_without_startup"] = (round(net["mavlogdump"] / net[tool], 2)
                                                    if measurable else None)
         result[f"{tool}_meets_target"] = bool(ratio >= TARGET_RATIO[tool])
+    cpu_total = {tool: sum(statistics.median(CPU[(log.name, tool)]) for log in logs)
+                 for tool in TOOLS}
+    result["cpu_total_s"] = {tool: round(v, 3) for tool, v in cpu_total.items()}
+    result["cpu_startup_s"] = {tool: round(statistics.median(CPU[(tiny.name, tool)]), 3)
+                               for tool in TOOLS}
     result.update({"startup_s": {tool: round(v, 3) for tool, v in startup.items()},
                    "target_ratio": dict(TARGET_RATIO), "files": per_file, "_repeats": repeats})
     return result
@@ -174,6 +189,12 @@ def print_table(r: dict[str, object]) -> None:
               f"{r['analyze_ratio_without_startup']:.2f}), --no-figures "
               f"{r['analyze_no_figures_msgs_per_s_without_startup']} msg/s (ratio "
               f"{r['analyze_no_figures_ratio_without_startup']:.2f})")
+    cpu, cpu_su = r["cpu_total_s"], r["cpu_startup_s"]
+    assert isinstance(cpu, dict) and isinstance(cpu_su, dict)
+    print(f"CPU (user + system, all processes; median per file, summed): mavlogdump "
+          f"{cpu['mavlogdump']:.2f} s, analyze {cpu['analyze']:.2f} s, --no-figures "
+          f"{cpu['analyze_no_figures']:.2f} s; one-record log {cpu_su['mavlogdump']:.2f}, "
+          f"{cpu_su['analyze']:.2f}, {cpu_su['analyze_no_figures']:.2f} s")
     targets = r["target_ratio"]
     assert isinstance(targets, dict)
     for tool in ANALYZE_TOOLS:
