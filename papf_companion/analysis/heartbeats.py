@@ -2,7 +2,7 @@
 
 Mode numbers mean different things per vehicle type (Rover 15 is GUIDED, Copter 15 is
 AUTOTUNE), so each heartbeat is named with pymavlink's mode tables for its own MAV_TYPE (Rover
-and boats, Copter, Plane, Sub, ...; PX4's packed modes too; see `mode_names`).
+and boats, Copter, Plane, Sub, ...; PX4's packed modes too).
 
 Link gaps are measured on the receiving side's clock (tlog time): a gap is a silence between
 two vehicle heartbeats, or between the log's first record and the first heartbeat or the last
@@ -20,10 +20,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from papf_companion.analysis.defaults import LINK_GAP_S
-from papf_companion.analysis.mode_names import mode_string
 from papf_companion.analysis.timebase import ClockStep
 
 DEFAULT_LINK_GAP_S = LINK_GAP_S
@@ -49,7 +49,7 @@ class Span:
 
 def mode_name(hb: Any) -> str:
     """The flight mode a heartbeat reports, named for its vehicle type."""
-    return mode_string(hb)
+    return str(mavutil.mode_string_v10(hb))
 
 
 def mode_spans(heartbeats: Sequence[Any], t_s: np.ndarray) -> list[Span]:
