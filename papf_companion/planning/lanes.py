@@ -24,10 +24,20 @@ from papf_companion.planning.obstacles import ObstacleSet
 from papf_companion.planning.traffic import Traffic, TrafficContact
 
 LANE_SLACK_M = 2.0  # the lane target stays this far outside a margin or grown outline
-VESSEL_RANGE_M = LANE_SLACK_M  # a channel vessel's field reaches this far beyond its margin
+# Neither a vessel's field nor the outlines' reaches within this of the lane target: the lane
+# goal alone holds the boat there. A field whose edge sits on the target is a stiff spring
+# (tens of degrees per metre) against the lane goal's few; with the turn-rate limit the two
+# make a limit cycle of heading reversals, most of all between a bank and a passing hull.
+DEAD_BAND_M = 1.0
+VESSEL_RANGE_M = LANE_SLACK_M - DEAD_BAND_M  # a channel vessel's field beyond its margin
 MIN_GAP_M = 4.0  # a gap across the channel narrower than this is not aimed for
 OVERTAKE_STEP_M = 5.0  # the room for an overtaking is measured every this along its stretch
 MIN_BANK_RANGE_M = 3.0  # the chart outlines' repulsive range in a channel is at least this
+# A target beside an outline in the lane keeps this much more than LANE_SLACK_M off it when
+# the gap allows, so that the outline's (shortest) field stops short of the target too.
+OUTLINE_PAD_M = MIN_BANK_RANGE_M + DEAD_BAND_M - LANE_SLACK_M
+BEHIND_M = MIN_BANK_RANGE_M + DEAD_BAND_M  # outlines just abeam or astern count too
+MEETING_LOOKAHEAD_M = 9.0  # the shortest lookahead of a move out for a vessel met
 
 
 def _bank_m(f: Frame, from_m: float, to_m: float, obstacles: ObstacleSet) -> float:
@@ -64,19 +74,55 @@ class _Meeting:
     along_mps: float  # its speed along our way (+ = our way)
 
 
+def _along_m(line: LineString, x_m: float, y_m: float) -> float:
+    """Arc length of (x, y) along the line, carried on straight beyond either end (a vessel
+    still outside the channel, coming into it along the axis)."""
+    s = line.project(Point(x_m, y_m))
+    if 0.0 < s < line.length:
+        return s
+    f = frame_at(line, s, 1)
+    return s + (x_m - f.cx) * f.tx + (y_m - f.cy) * f.ty
+
+
+def _entering(c: TrafficContact, zone: Polygon, horizon_s: float) -> bool:
+    """Whether the vessel, outside the channel now, comes into it on its course within
+    `horizon_s`: it will be met there, in the lanes, and an open-water give-way manoeuvre
+    begun for it now would have to be fought back against the banks."""
+    end = (c.x_m + c.vx_mps * horizon_s, c.y_m + c.vy_mps * horizon_s)
+    return LineString([(c.x_m, c.y_m), end]).intersects(zone)
+
+
+def _beside(margin_edge_m: float, bank_m: float) -> float:
+    """The target beside a vessel met with its full margin (edge at margin_edge_m) and the
+    first outline starboard of it (bank_m): LANE_SLACK_M outside the margin, at most
+    LANE_SLACK_M inside the bank, and where that leaves the two fields' edges (the vessel's
+    VESSEL_RANGE_M out, the outline's MIN_BANK_RANGE_M in) less than DEAD_BAND_M each side,
+    midway between them."""
+    target = min(margin_edge_m + LANE_SLACK_M, bank_m - LANE_SLACK_M)
+    lo, hi = margin_edge_m + VESSEL_RANGE_M, bank_m - MIN_BANK_RANGE_M
+    if hi >= lo:
+        pad = min(DEAD_BAND_M, 0.5 * (hi - lo))
+        target = min(max(target, lo + pad), hi - pad)
+    return target
+
+
 def _channel_traffic(traffic: Traffic | None, zone: Polygon, f: Frame, line: LineString,
                      way: int, params: ChannelParams, own_along_mps: float
                      ) -> tuple[list[str], list[_Meeting]]:
-    """(the vessels in the channel moving along it, those met or come up with in time)."""
+    """(the vessels in or coming into the channel moving along it, those met or come up with
+    in time)."""
     if traffic is None:
         return [], []
     cos_along = math.cos(math.radians(params.along_deg))
     handled, meetings = [], []
     for c in traffic.contacts:
         speed = c.speed_mps
-        if speed < traffic.params.slow_contact_mps or not zone.contains(Point(c.x_m, c.y_m)):
-            continue  # outside the channel: the seamanship layer's
-        s_v = line.project(Point(c.x_m, c.y_m))
+        if speed < traffic.params.slow_contact_mps:
+            continue
+        if not zone.contains(Point(c.x_m, c.y_m)) and not _entering(c, zone,
+                                                                     params.meet_tcpa_s):
+            continue  # outside the channel and staying out: the seamanship layer's
+        s_v = _along_m(line, c.x_m, c.y_m)
         fv = frame_at(line, s_v, way)
         along = (c.vx_mps * fv.tx + c.vy_mps * fv.ty)
         if abs(along) < cos_along * speed:
@@ -124,8 +170,15 @@ def channel_advice(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: fl
     lane_m = (ch.lane_fraction if ch.lane_fraction is not None else p.lane_fraction) \
         * ch.width_m
     lateral = f.lateral(x_m, y_m)
-    own_along = max(speed_mps, cruise_speed_mps) * max(
-        0.0, math.cos(heading_enu_rad) * f.tx + math.sin(heading_enu_rad) * f.ty)
+    # Our speed along the channel, on its axis while we head within along_deg of it: a
+    # slant across the lane (its cosine) must not move a meeting in and out of meet_tcpa_s
+    # and so the target out and back, step after step.
+    heading_along = math.cos(heading_enu_rad) * f.tx + math.sin(heading_enu_rad) * f.ty
+    if heading_along < math.cos(math.radians(p.along_deg)):
+        heading_along = max(0.0, heading_along)
+    else:
+        heading_along = 1.0
+    own_along = max(speed_mps, cruise_speed_mps) * heading_along
     own_along = max(own_along, 0.5 * cruise_speed_mps)  # we are making way along it
     handled, meetings = _channel_traffic(traffic, zone, f, line, way, p, own_along)
     cap = ch.speed_mps
@@ -153,7 +206,7 @@ def channel_advice(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: fl
                                max(edge, -half_w), half_w, obstacles)
                        for k in range(steps + 1))
         if bank - edge >= full + LANE_SLACK_M:
-            target = max(target, min(edge + full + LANE_SLACK_M, bank - LANE_SLACK_M))
+            target = max(target, _beside(edge + full, bank))
             continue  # the full margin fits at the meeting place: be outside it by then
         if m.overtaking:  # slowing only delays the passing place: follow until it fits
             waiting = True
@@ -165,7 +218,7 @@ def channel_advice(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: fl
         bank_s = bank_at(slow)
         cap = slow if cap is None else min(cap, slow)
         if bank_s - edge >= full + LANE_SLACK_M:
-            target = max(target, min(edge + full + LANE_SLACK_M, bank_s - LANE_SLACK_M))
+            target = max(target, _beside(edge + full, bank_s))
             notes.append(f"slowing to {slow:.1f} m/s to meet {c.contact_id} where its "
                          f"{full:.0f} m margin fits")
             continue
@@ -184,12 +237,26 @@ def channel_advice(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: fl
                      f"{p.min_vessel_margin_m:.0f} m minimum")
     lane_goal = None
     # Far off the target the virtual goal is further ahead (at most ~18 deg off the axis),
-    # so the boat slants across instead of turning square onto a bank's corner.
-    ahead_m = max(p.lookahead_m, 3.0 * abs(target - lateral))
+    # so the boat slants across instead of turning square onto a bank's corner. A move out
+    # to starboard for a vessel met is made at that full slant even when short (the lookahead
+    # shortened to 3 x the move, not below MEETING_LOOKAHEAD_M): an alteration readily
+    # apparent to the other vessel (rule 8(b)), not a drift across the lane.
+    floor_m = p.lookahead_m
+    if target > lane_m and any(m.along_mps < 0.0 for m in meetings):
+        floor_m = min(floor_m, max(MEETING_LOOKAHEAD_M, 3.0 * (target - lane_m)))
+    ahead_m = max(floor_m, 3.0 * abs(target - lateral))
+    blocked: list[tuple[float, float]] = []
     if abs(s_goal - s_own) > ahead_m:
-        # Clear of the outlines from here to twice the virtual goal's distance ahead.
-        target = _free_offset(line, s_own, s_own + way * 2.0 * ahead_m, f, target, half_w,
-                              obstacles)
+        # Clear of the outlines in the stretch ahead: long enough to slant over to the far
+        # side of a buoy in the lane (3 x the lane offset at the slant), so the shift is
+        # begun early and gently rather than when the buoy is already close.
+        scan_m = 2.0 * max(ahead_m, 3.0 * lane_m)
+        blocked = _blocked(line, s_own - way * BEHIND_M, s_own + way * scan_m, f, half_w,
+                           obstacles)
+        target = _free_offset(blocked, target, half_w)
+        # The slant is set by the offset finally steered for, not the one before a buoy
+        # moved it (a 15 m lookahead to an 8 m shift would be a 30 degree turn).
+        ahead_m = min(max(floor_m, 3.0 * abs(target - lateral)), abs(s_goal - s_own))
         g = frame_at(line, s_own + way * ahead_m, way)
         sx, sy = g.starboard
         lane_goal = (g.cx + target * sx, g.cy + target * sy)
@@ -197,24 +264,45 @@ def channel_advice(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: fl
     reason = f"channel {ch.name}: keeping to the starboard side ({lateral:+.1f} m, {side})"
     if notes:
         reason += "; " + "; ".join(notes)
-    # The outlines repel only between the target and the bank beside it, so the boat settles
-    # on the target rather than where the bank's far-reaching field would put it.
-    bank = _bank_m(f, target, half_w, obstacles)
-    bank_range = max(MIN_BANK_RANGE_M, min(half_w - lane_m, bank - target))
+    bank_range = _outline_range(f, target, lateral, half_w - lane_m, half_w, blocked,
+                                obstacles)
     return ChannelAdvice(ch.name, lane_goal, cap, tuple(margins), tuple(handled), lateral,
                          target, waiting, bank_range, VESSEL_RANGE_M, reason)
 
 
-def _free_offset(line: LineString, s_from: float, s_to: float, f: Frame, target_m: float,
-                 half_w: float, obstacles: ObstacleSet) -> float:
-    """`target_m`, or the nearest offset across the channel (frame f) that stays clear of
-    every grown outline in the stretch from s_from to s_to by LANE_SLACK_M: a buoy in the
-    lane is passed on whichever side has room, preferring our starboard half."""
+def _outline_range(f: Frame, target_m: float, lateral_m: float, most_m: float, half_w: float,
+                   blocked: list[tuple[float, float]], obstacles: ObstacleSet) -> float:
+    """The chart outlines' repulsive range in the channel.
+
+    They repel only across the water between the target and the outline beside it (here,
+    or on either side of the target in the stretch ahead), less DEAD_BAND_M, so the boat
+    settles on the target rather than where their far-reaching field would put it. Beside a
+    bank we are further out than the target, the gap is measured from the boat: when the
+    target moves in (a vessel passed, its margin no longer wanted), the bank's field does not
+    reach out at once to where the boat still is and throw it across the channel.
+    """
+    bank = _bank_m(f, target_m, half_w, obstacles)
+    gap = bank - target_m
+    if bank < half_w and lateral_m > target_m:  # an outline beside us, the boat outside
+        gap = bank - min(lateral_m, bank)
+    for lo, hi in blocked:  # the outlines about us, with LANE_SLACK_M taken off again
+        near, far = lo + LANE_SLACK_M, hi - LANE_SLACK_M
+        if near >= target_m:  # starboard of the target; from the boat if it passes inside
+            gap = min(gap, near - (max(target_m, lateral_m) if lateral_m < near else target_m))
+        elif far <= target_m:
+            gap = min(gap, (min(target_m, lateral_m) if lateral_m > far else target_m) - far)
+    return max(MIN_BANK_RANGE_M, min(most_m, gap) - DEAD_BAND_M)
+
+
+def _blocked(line: LineString, s_from: float, s_to: float, f: Frame, half_w: float,
+             obstacles: ObstacleSet) -> list[tuple[float, float]]:
+    """The lateral spans (frame f, widened by LANE_SLACK_M) of the grown outlines in the
+    channel from s_from to s_to."""
     if not len(obstacles):
-        return target_m
+        return []
     a_s, b_s = sorted((min(max(s_from, 0.0), line.length), min(max(s_to, 0.0), line.length)))
     if b_s - a_s < 1e-6:
-        return target_m
+        return []
     strip = substring(line, a_s, b_s).buffer(half_w, cap_style="flat")
     blocked = []
     for hit in shapely.intersection(strip, list(obstacles.polygons)):
@@ -222,6 +310,13 @@ def _free_offset(line: LineString, s_from: float, s_to: float, f: Frame, target_
             continue
         offsets = [f.lateral(x, y) for x, y in shapely.get_coordinates(hit)]
         blocked.append((min(offsets) - LANE_SLACK_M, max(offsets) + LANE_SLACK_M))
+    return blocked
+
+
+def _free_offset(blocked: list[tuple[float, float]], target_m: float, half_w: float) -> float:
+    """`target_m`, or the nearest offset across the channel that stays clear of every
+    blocked span: a buoy in the lane is passed on whichever side has room, preferring our
+    starboard half, and OUTLINE_PAD_M further off it where the gap allows."""
     if not blocked:
         return target_m
     spans, edge = [], -half_w
@@ -235,4 +330,5 @@ def _free_offset(line: LineString, s_from: float, s_to: float, f: Frame, target_
         return target_m
     starboard = [(a, b) for a, b in spans if b > 0.0] or spans
     a, b = min(starboard, key=lambda ab: min(abs(ab[0] - target_m), abs(ab[1] - target_m)))
-    return min(max(target_m, a + 0.5), b - 0.5)  # the spans already keep the slack
+    pad = min(OUTLINE_PAD_M, 0.5 * (b - a))  # the spans already keep the slack
+    return min(max(target_m, a + pad), b - pad)

@@ -29,7 +29,7 @@ from papf_companion.planning.channel import (
     ChannelSet,
     lateral_offset_m,
 )
-from papf_companion.planning.lanes import channel_advice
+from papf_companion.planning.lanes import DEAD_BAND_M, channel_advice
 from papf_companion.planning.moving import moving_obstacles
 from papf_companion.planning.moving_inputs import MovingParams
 
@@ -199,6 +199,73 @@ def test_the_planner_applies_the_cap_within_the_deceleration_limit() -> None:
     assert "reduced to" in out.reason
 
 
+# --- what made the lane logic chatter (heading reversals) -------------------------------------
+
+def test_a_vessel_coming_into_the_channel_along_it_is_met_in_the_lanes() -> None:
+    """The ferry still beyond the channel's end, coming down it: it will be met in the
+    channel, so it is not given to the open-water give-way manoeuvre, whose 30 degree turn
+    toward the bank the lane keeping then fought (four reversals in the channel-ferry runs;
+    in harbour-outbound it took the boat out of the entrance channel)."""
+    own = OwnShip(10.0, 20.0, NORTH, 2.0)
+    ships = [Ship("ferry", -8.0, 860.0, SOUTH, 3.0, 25.0, 7.0)]  # the channel ends at 700 m
+    adv = advice_for(own, ships, 20.0, 40.0)
+    assert adv.handled == ("ferry",)
+    pic = picture(own, ships)
+    out, _ = plan(PlannerInputs(own, Goal(0.0, 800.0), grown(banks(20.0)), pic.current,
+                                pic.predicted, pic.traffic, channels=channel()), SERVICE)
+    assert out.advice.action == ""
+    # One going away from the channel, or crossing its end, stays with the seamanship layer.
+    away = advice_for(own, [Ship("away", -8.0, 860.0, NORTH, 3.0, 25.0, 7.0)], 20.0, 40.0)
+    assert away.handled == ()
+
+
+def test_a_slant_across_the_lane_does_not_move_a_meeting_in_and_out() -> None:
+    """A meeting ~150 s off (meet_tcpa_s): our slant across the lane must not take it out
+    (and the target with it) and straightening bring it back, step after step."""
+    long = ChannelSet((Channel("main", ((0.0, 0.0), (0.0, 2000.0)), 40.0),), ChannelParams())
+    ferry = [Ship("ferry", -8.0, 200.0 + 148.0 * 5.0, SOUTH, 3.0, 25.0, 7.0)]
+    targets = []
+    for heading in (NORTH, NORTH - math.radians(18.0)):
+        own = OwnShip(10.0, 200.0, heading, 2.0)
+        pic = picture(own, ferry)
+        adv = channel_advice(own.x_m, own.y_m, heading, 2.0, (0.0, 1900.0), long,
+                             grown(banks(20.0)), pic.current, pic.traffic, 2.0)
+        targets.append(adv.lane_m)
+    assert targets[0] > 10.0  # out of the ferry's margin ...
+    assert targets[1] == pytest.approx(targets[0])  # ... slanting or not
+
+
+def test_the_banks_field_does_not_reach_out_to_the_boat_when_the_target_moves_in() -> None:
+    """The boat still out at 13 m beside the bank (a vessel just passed), the lane at 10 m:
+    the bank's field starts beyond the boat, not at once 3 m inside where it is (which
+    threw the boat 60 degrees across the channel)."""
+    adv = channel_advice(13.0, 300.0, NORTH, 2.0, (0.0, 800.0), channel(),
+                         grown(banks(20.0)), ObstacleSet([]), None, 2.0)
+    assert adv.lane_m == pytest.approx(10.0)
+    grown_bank = 20.0 - CHART_MARGIN_M
+    assert adv.bank_range_m <= max(3.0, grown_bank - 13.0)
+    # On the lane, the field stops DEAD_BAND_M short of it.
+    on = channel_advice(10.0, 300.0, NORTH, 2.0, (0.0, 800.0), channel(),
+                        grown(banks(20.0)), ObstacleSet([]), None, 2.0)
+    assert on.bank_range_m == pytest.approx(grown_bank - 10.0 - DEAD_BAND_M)
+
+
+def test_a_buoy_in_the_lane_is_seen_early_and_passed_outside_its_field() -> None:
+    """50 m before the buoy in our lane (config/sim/narrow_channel.yaml): the target is
+    already beside it, at most ~18 deg off the axis, and the buoy's field does not reach the
+    target (it did by 0.5 m, and the target jumped 7 m when the buoy was 28 m off)."""
+    static = grown(banks(20.0, buoy=True))
+    adv = channel_advice(10.0, 400.0, NORTH, 2.0, (0.0, 800.0), channel(), static,
+                         ObstacleSet([]), None, 2.0)
+    buoy_port_edge = 10.0 - 1.5 - CHART_MARGIN_M
+    assert adv.lane_m < buoy_port_edge
+    assert adv.lane_m > 0.0  # still on our side of the centreline
+    assert buoy_port_edge - adv.lane_m >= adv.bank_range_m + DEAD_BAND_M - 1e-9
+    assert adv.lane_goal_xy_m is not None
+    gx, gy = adv.lane_goal_xy_m
+    assert math.degrees(math.atan2(10.0 - gx, gy - 400.0)) <= 18.5
+
+
 # --- the narrow_channel scenario, closed loop ---------------------------------------------------
 
 def transit(channels: ChannelSet | None) -> dict[str, float]:
@@ -250,6 +317,10 @@ def test_narrow_channel_transit_keeps_the_ferry_and_the_banks_off() -> None:
     assert marked["ferry_m"] >= 10.0, marked
     assert marked["bank_m"] >= CHART_MARGIN_M, marked
     assert marked["starboard"] >= 0.95, marked
+    # Lane entry, the move out for the ferry and the buoy passed, not chatter (9 before the
+    # lane logic was made to stop fighting the fields: the give-way turn, the bank's field
+    # reaching out after the ferry, the buoy seen late).
+    assert marked["reversals"] <= 5, marked
     # Without the channel marked, the same transit is not kept to the starboard side and
     # the ferry passes closer than 10 m (the failure rule 9 removes).
     plain = transit(None)
