@@ -38,6 +38,8 @@ MIN_BANK_RANGE_M = 3.0  # the chart outlines' repulsive range in a channel is at
 OUTLINE_PAD_M = MIN_BANK_RANGE_M + DEAD_BAND_M - LANE_SLACK_M
 BEHIND_M = MIN_BANK_RANGE_M + DEAD_BAND_M  # outlines just abeam or astern count too
 MEETING_LOOKAHEAD_M = 9.0  # the shortest lookahead of a move out for a vessel met
+SLANT_OUT = 3.0  # lookahead per metre still to go across, moving out of the lane (~18 deg)
+SLANT_LANE = 5.0  # ... onto the lane line or back to it (~11 deg)
 
 
 def _bank_m(f: Frame, from_m: float, to_m: float, obstacles: ObstacleSet) -> float:
@@ -236,27 +238,31 @@ def channel_advice(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: fl
         notes.append(f"waiting for {c.contact_id}: {fits:.1f} m beside it, below the "
                      f"{p.min_vessel_margin_m:.0f} m minimum")
     lane_goal = None
-    # Far off the target the virtual goal is further ahead (at most ~18 deg off the axis),
-    # so the boat slants across instead of turning square onto a bank's corner. A move out
-    # to starboard for a vessel met is made at that full slant even when short (the lookahead
-    # shortened to 3 x the move, not below MEETING_LOOKAHEAD_M): an alteration readily
-    # apparent to the other vessel (rule 8(b)), not a drift across the lane.
+    # Far off the target the virtual goal is further ahead, so the boat slants across
+    # instead of turning square onto a bank's corner: a move out of the lane (for a vessel
+    # met, round a buoy) at most ~18 deg off the axis (SLANT_OUT), the way onto the lane line
+    # or back to it, which nothing hurries, at most ~11 deg (SLANT_LANE): each such turn
+    # and its straightening is a heading reversal of its size. A move out to starboard for
+    # an oncoming vessel is made at the full slant even when short (the lookahead shortened
+    # to 3 x the move, not below MEETING_LOOKAHEAD_M): an alteration readily apparent to the
+    # other vessel (rule 8(b)), not a drift across the lane.
     floor_m = p.lookahead_m
     if target > lane_m and any(m.along_mps < 0.0 for m in meetings):
-        floor_m = min(floor_m, max(MEETING_LOOKAHEAD_M, 3.0 * (target - lane_m)))
-    ahead_m = max(floor_m, 3.0 * abs(target - lateral))
+        floor_m = min(floor_m, max(MEETING_LOOKAHEAD_M, SLANT_OUT * (target - lane_m)))
+    ahead_m = max(floor_m, _slant(target, lane_m) * abs(target - lateral))
     blocked: list[tuple[float, float]] = []
     if abs(s_goal - s_own) > ahead_m:
         # Clear of the outlines in the stretch ahead: long enough to slant over to the far
         # side of a buoy in the lane (3 x the lane offset at the slant), so the shift is
         # begun early and gently rather than when the buoy is already close.
-        scan_m = 2.0 * max(ahead_m, 3.0 * lane_m)
+        scan_m = 2.0 * max(ahead_m, SLANT_OUT * lane_m)
         blocked = _blocked(line, s_own - way * BEHIND_M, s_own + way * scan_m, f, half_w,
                            obstacles)
         target = _free_offset(blocked, target, half_w)
         # The slant is set by the offset finally steered for, not the one before a buoy
         # moved it (a 15 m lookahead to an 8 m shift would be a 30 degree turn).
-        ahead_m = min(max(floor_m, 3.0 * abs(target - lateral)), abs(s_goal - s_own))
+        ahead_m = min(max(floor_m, _slant(target, lane_m) * abs(target - lateral)),
+                      abs(s_goal - s_own))
         g = frame_at(line, s_own + way * ahead_m, way)
         sx, sy = g.starboard
         lane_goal = (g.cx + target * sx, g.cy + target * sy)
@@ -268,6 +274,11 @@ def channel_advice(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: fl
                                 obstacles)
     return ChannelAdvice(ch.name, lane_goal, cap, tuple(margins), tuple(handled), lateral,
                          target, waiting, bank_range, VESSEL_RANGE_M, reason)
+
+
+def _slant(target_m: float, lane_m: float) -> float:
+    """The lookahead per metre across: SLANT_LANE to the lane line, SLANT_OUT off it."""
+    return SLANT_LANE if abs(target_m - lane_m) < 1e-6 else SLANT_OUT
 
 
 def _outline_range(f: Frame, target_m: float, lateral_m: float, most_m: float, half_w: float,

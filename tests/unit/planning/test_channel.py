@@ -29,7 +29,7 @@ from papf_companion.planning.channel import (
     ChannelSet,
     lateral_offset_m,
 )
-from papf_companion.planning.lanes import DEAD_BAND_M, channel_advice
+from papf_companion.planning.lanes import DEAD_BAND_M, SLANT_LANE, channel_advice
 from papf_companion.planning.moving import moving_obstacles
 from papf_companion.planning.moving_inputs import MovingParams
 
@@ -111,13 +111,15 @@ def test_outside_a_channel_the_step_is_unchanged() -> None:
                                                            (SOUTH, -100.0, -10.0)])
 def test_the_lane_is_on_our_starboard_side_either_way(heading: float, goal_y: float,
                                                       lane_x: float) -> None:
-    """Northbound the lane is east of the centreline, southbound west: 0.25 x 40 m."""
+    """Northbound the lane is east of the centreline, southbound west: 0.25 x 40 m; joined
+    at ~11 deg (the virtual goal SLANT_LANE x the 10 m to go across ahead)."""
     adv = channel_advice(0.0, 300.0, heading, 2.0, (0.0, goal_y), channel(),
                          grown(banks(20.0)), ObstacleSet([]), None, 2.0)
     assert adv.channel == "main"
     assert adv.lane_goal_xy_m is not None
     assert adv.lane_goal_xy_m[0] == pytest.approx(lane_x)
-    assert adv.lane_goal_xy_m[1] == pytest.approx(300.0 + math.copysign(30.0, goal_y - 300.0))
+    assert adv.lane_goal_xy_m[1] == pytest.approx(300.0 + math.copysign(SLANT_LANE * 10.0,
+                                                                         goal_y - 300.0))
     # Steering for it turns the boat to starboard.
     out, _ = plan(PlannerInputs(OwnShip(0.0, 300.0, heading, 2.0), Goal(0.0, goal_y),
                                 grown(banks(20.0)), channels=channel()), SERVICE)
