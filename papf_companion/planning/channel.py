@@ -11,10 +11,10 @@ boat is in one (or within `approach_m` of an end, heading in), three things chan
   outlines repel only across the water between the target and the bank beside it. Within
   `lookahead_m` of the goal (along the channel) the real goal is used.
 * **Channel traffic.** A vessel in the channel moving along it (within `along_deg` of its
-  axis) is met in the lanes, port to port, not by the
-  open-water give-way manoeuvre (whose alterations of 30 degrees or more do not fit between
-  banks): the seamanship layer is not asked about it. The other vessels (crossing the
-  channel, say) stay with that layer.
+  axis), or coming into it along it within `meet_tcpa_s`, is met in the lanes, port to
+  port, not by the open-water give-way manoeuvre (whose alterations of 30 degrees or more do
+  not fit between banks): the seamanship layer is not asked about it. The other vessels
+  (crossing the channel, say) stay with that layer.
 * **Speed before margins.** For each channel vessel we will meet or overtake within
   `meet_tcpa_s`, the water on our side at the meeting place is measured: from its hull's edge
   (its footprint less the safety margin) across to the first charted outline grown by the
