@@ -62,11 +62,10 @@ def test_the_ferry_is_met_port_to_port_on_the_starboard_side(tmp_path: Path, see
     assert plans and all(p["channel"]["name"] == "main_channel" for p in plans)
     assert all("channel main_channel: keeping to the starboard side" in p["reason"]
                for p in plans)
-    # Once the ferry is in the channel it is met in the lanes, not by an open-water
-    # give-way alteration (before, while it is still beyond the channel's end, it may be).
-    in_channel = [p for p in plans if any(e["id"] == "211000042" for e in p["encounters"])
-                  and p["y_m"] > 200.0]
-    assert in_channel and not any("giving way to" in p["reason"] for p in in_channel)
+    # The ferry is met in the lanes, not by an open-water give-way alteration: in the
+    # channel, and before, while it is still beyond the channel's end coming down it.
+    with_ferry = [p for p in plans if any(e["id"] == "211000042" for e in p["encounters"])]
+    assert with_ferry and not any("giving way to" in p["reason"] for p in with_ferry)
 
 
 def test_without_the_channel_marked_the_bank_is_approached_within_the_margin(
