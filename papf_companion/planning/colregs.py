@@ -113,9 +113,11 @@ def pass_side(situation: Situation, bearing_rel_rad: float, imminent: bool = Fal
 
     Head-on: port to port (rule 14). Crossing, giving way: astern of it (rule 15: avoid
     crossing ahead). Overtaking: on whichever side it is on now (rule 13 allows either; we
-    turn away from it). Standing on: NONE, unless collision is imminent (rule 17(b)); then we
-    turn away from it, which for a crossing contact on our port side is to starboard, as rule
-    17(c) asks. Safe: NONE.
+    turn away from it), but one within `HEAD_ON_SECTOR_RAD` of dead ahead on our port side
+    (we alter to starboard): there the side it is on is a degree of our own yaw, and a turn
+    to port would be across the bows of whatever crosses from starboard. Standing on: NONE,
+    unless collision is imminent (rule 17(b)); then we turn away from it, which for a
+    crossing contact on our port side is to starboard, as rule 17(c) asks. Safe: NONE.
     """
     if situation is Situation.SAFE:
         return PassSide.NONE
@@ -123,6 +125,8 @@ def pass_side(situation: Situation, bearing_rel_rad: float, imminent: bool = Fal
         return PassSide.PORT
     if situation is Situation.CROSSING_GIVE_WAY:
         return PassSide.ASTERN
+    if situation is Situation.OVERTAKING and abs(bearing_rel_rad) <= HEAD_ON_SECTOR_RAD:
+        return PassSide.PORT
     if situation is Situation.OVERTAKING or imminent:
         return side_of(bearing_rel_rad)
     return PassSide.NONE

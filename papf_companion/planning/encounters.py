@@ -3,7 +3,9 @@
 Each cycle every contact gets its CPA / TCPA, range and relative bearing (`ContactRow`), and
 its decision is released (past the CPA and opening), kept, made (CPA below the threshold
 within the horizon: situation, role and side from `colregs.py`) or escalated (a stand-on
-encounter whose collision has become imminent, rule 17(b)). The decisions are carried
+encounter whose collision has become imminent, rule 17(b): CPA below `imminent_cpa_m` within
+`imminent_tcpa_s`, with the seamanship layer once the range is also down to
+`imminent_range_m` or within `imminent_short_tcpa_s`). The decisions are carried
 between cycles in `EncounterMemory` by the caller. Pure: no I/O, no clock.
 """
 
@@ -69,6 +71,7 @@ class EncounterDecision:
     imminent: bool = False
     keep_out_enu_rad: float | None = None
     reference_course_enu_rad: float | None = None  # our heading when it began (stand-on)
+    contact_underway: bool = True  # the contact had a course when this was decided
 
 
 @dataclass(frozen=True)
@@ -157,7 +160,8 @@ def contact_row(
     decision: EncounterDecision | None,
     params: MovingParams,
 ) -> ContactRow:
-    """Geometry, then the decision: released, kept, made, or escalated to imminent."""
+    """Geometry, then the decision: released (past and opening, or made while the contact
+    lay stopped and it is now under way), kept, made, or escalated to imminent."""
     rel_x, rel_y = contact.x_m - own.x_m, contact.y_m - own.y_m
     cpa, tcpa = cpa_tcpa(
         rel_x, rel_y, contact.vx_mps - own_velocity[0], contact.vy_mps - own_velocity[1]
@@ -166,10 +170,14 @@ def contact_row(
     orientation = contact.orientation_enu_rad
     brg = bearing_rel(own.x_m, own.y_m, own.heading_enu_rad, contact.x_m, contact.y_m)
 
+    underway = contact.speed_mps >= UNDERWAY_SPEED_MPS and orientation is not None
     if decision is not None and tcpa < 0.0 and range_m - cpa >= params.release_opening_m:
         decision = None  # past the closest approach and opening: the encounter is over
-    elif decision is None and cpa < params.cpa_threshold_m and 0.0 <= tcpa <= params.horizon_s:
-        underway = contact.speed_mps >= UNDERWAY_SPEED_MPS and orientation is not None
+    elif decision is not None and underway and not decision.contact_underway:
+        # Decided while it lay stopped (a vessel we come up with, either side): now that it
+        # has a course, the rules of its encounter are those of a vessel under way.
+        decision = None
+    if decision is None and cpa < params.cpa_threshold_m and 0.0 <= tcpa <= params.horizon_s:
         aspect = (
             bearing_rel(contact.x_m, contact.y_m, orientation, own.x_m, own.y_m)
             if orientation is not None
@@ -184,6 +192,7 @@ def contact_row(
             side,
             keep_out_enu_rad=keep_out_direction(side, own.heading_enu_rad),
             reference_course_enu_rad=own.heading_enu_rad,
+            contact_underway=underway,
         )
     if (
         decision is not None
@@ -191,6 +200,8 @@ def contact_row(
         and not decision.imminent
         and 0.0 <= tcpa <= params.imminent_tcpa_s
         and cpa < params.imminent_cpa_m
+        and (not params.seamanship  # the paper's field needs its lead time to shape a path
+             or range_m <= params.imminent_range_m or tcpa <= params.imminent_short_tcpa_s)
     ):
         side = pass_side(decision.situation, brg, imminent=True)
         decision = replace(

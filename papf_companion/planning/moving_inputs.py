@@ -82,6 +82,12 @@ class MovingParams:
     # Collision imminent (a stand-on vessel acts, rule 17(b)): 0 <= TCPA <= this and CPA < ...
     imminent_tcpa_s: float = 60.0
     imminent_cpa_m: float = 25.0
+    # ... and the range is down to this (centres): rule 17(a) holds the course and speed until
+    # the give-way vessel alone cannot avoid the collision, a matter of room, not only of time:
+    # at 1.5 m/s closing, 60 s of TCPA is still 90 m, room enough for it to act. A fast vessel
+    # leaves too little time at that range: within `imminent_short_tcpa_s` at any range.
+    imminent_range_m: float = 55.0
+    imminent_short_tcpa_s: float = 30.0
     # Hysteresis: a decision holds until past the CPA with the range opened by this much.
     release_opening_m: float = 20.0
     # Length of the keep-out extension of the predicted footprint on the forbidden side.
@@ -126,7 +132,8 @@ class MovingParams:
                 raise ValueError(f"moving parameter {f.name} must be a number, got {value!r}")
             if not math.isfinite(value):
                 raise ValueError(f"moving parameter {f.name} must be finite, got {value!r}")
-        for name in ("horizon_s", "cpa_threshold_m", "imminent_tcpa_s", "imminent_cpa_m"):
+        for name in ("horizon_s", "cpa_threshold_m", "imminent_tcpa_s", "imminent_cpa_m",
+                     "imminent_range_m", "imminent_short_tcpa_s"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"moving parameter {name} must be > 0, got {getattr(self, name)}")
         for name in ("cpa_clear_m", "action_tcpa_s", "shadow_rel_speed_mps", "slow_sweep_s"):
@@ -149,6 +156,11 @@ class MovingParams:
             raise ValueError(
                 f"moving parameter imminent_tcpa_s ({self.imminent_tcpa_s}) must be <= "
                 f"horizon_s ({self.horizon_s})"
+            )
+        if self.imminent_short_tcpa_s > self.imminent_tcpa_s:
+            raise ValueError(
+                f"moving parameter imminent_short_tcpa_s ({self.imminent_short_tcpa_s}) must be "
+                f"<= imminent_tcpa_s ({self.imminent_tcpa_s})"
             )
         if self.imminent_cpa_m > self.cpa_threshold_m:
             raise ValueError(

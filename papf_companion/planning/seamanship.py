@@ -23,7 +23,9 @@ a speed to keep below:
   it), nor for a stand-on vessel on our port side when we act alone (rule 17(c)).
 * Stand on (rule 17): with a stand-on encounter in force and no vessel to give way to, keep
   the course held when it began and the speed, until the closest approach is past or the
-  collision becomes imminent (then the vessel is a trigger, port turns forbidden).
+  collision becomes imminent (then the vessel is a trigger, port turns forbidden). Keeping
+  pace beside a stand-on vessel whose track the goal course crosses, we act (it would never
+  end otherwise).
 
 `clear_away` is the same judgement for a caller about to hold: is a vessel closing, and what
 (course, speed) keeps clear of it. Pure: no I/O, no clock; the state crosses steps in
@@ -39,6 +41,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from papf_companion.planning.colregs import HEAD_ON_SECTOR_RAD
 from papf_companion.planning.passing import (
     ABAFT_BEAM_RAD,
     PORT,
@@ -99,7 +102,14 @@ def _closing_from_starboard(c: TrafficContact, x: float, y: float, heading: floa
         cpa < required_cpa_m(c, True, p)
 
 
-def _turn_sign(c: TrafficContact, x: float, y: float, heading: float) -> int:
+def _turn_sign(c: TrafficContact, x: float, y: float, heading: float,
+               goal_course: float) -> int:
+    """The side to alter to for a trigger. A vessel we overtake nearly dead ahead on the goal
+    course is passed on our port side (alter to starboard) whatever side of our bow our yaw
+    of the moment put it on (the held decision's side)."""
+    if c.situation == "overtaking" and abs(bearing_of(c, x, y, goal_course)) <= \
+            HEAD_ON_SECTOR_RAD:
+        return STARBOARD
     if c.pass_side == "starboard":
         return PORT
     if c.pass_side in ("port", "astern"):
@@ -135,6 +145,11 @@ def _is_trigger(c: TrafficContact, x: float, y: float, gx: float, gy: float, eng
         return not (astern and cpa_margin_m(c, x, y, gx, gy, band, p) >= 0.0)
     if rel_now < p.shadow_rel_speed_mps and range_m < required:
         return True  # shadowing: the CPA says nothing, the range is what we will keep
+    if (c.role == "stand_on" and rel_now < 2.0 * p.shadow_rel_speed_mps
+            and range_m < required + p.resume_extra_m
+            and cpa_margin_m(c, x, y, gx, gy, required, p) < 0.0):
+        return True  # keeping pace beside a vessel whose track the goal course crosses: it
+        # never draws clear, so standing on would never end (rule 17(a)(ii): we act)
     if not _gives_way(c):
         return False
     cpa, tcpa, rel = cpa_tcpa_rel(px, py, c.vx_mps - gx, c.vy_mps - gy)
@@ -168,7 +183,7 @@ def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     ids = {c.contact_id for c in triggers}
     fresh = not (held & ids)
     base = goal_course if fresh else memory.base_course_enu_rad
-    signs = [_turn_sign(c, x_m, y_m, heading_enu_rad) for c in triggers]
+    signs = [_turn_sign(c, x_m, y_m, heading_enu_rad, goal_course) for c in triggers]
     side = STARBOARD if STARBOARD in signs else PORT
     port_ok = not any(port_forbidden(c, x_m, y_m, heading_enu_rad)
                       or _closing_from_starboard(c, x_m, y_m, heading_enu_rad, gx, gy, p)

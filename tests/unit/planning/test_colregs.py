@@ -108,7 +108,8 @@ def test_roles(situation: Situation, role: Role) -> None:
         (Situation.HEAD_ON, -3.0, False, PassSide.PORT),  # even when it is a little to starboard
         (Situation.CROSSING_GIVE_WAY, -40.0, False, PassSide.ASTERN),
         (Situation.OVERTAKING, 5.0, False, PassSide.PORT),  # it is on our port bow: keep it there
-        (Situation.OVERTAKING, -5.0, False, PassSide.STARBOARD),
+        (Situation.OVERTAKING, -5.0, False, PassSide.PORT),  # nearly dead ahead: starboard
+        (Situation.OVERTAKING, -15.0, False, PassSide.STARBOARD),  # on our starboard bow
         (Situation.OVERTAKING, 0.0, False, PassSide.PORT),  # dead ahead: alter to starboard
         (Situation.CROSSING_STAND_ON, 40.0, False, PassSide.NONE),  # stand on
         (Situation.OVERTAKEN, 170.0, False, PassSide.NONE),

@@ -239,8 +239,8 @@ def test_overtaking_side_does_not_flip_when_the_bearing_crosses_dead_ahead() -> 
     own = OwnShip(0.0, 0.0, 0.0, 3.0)
     memory: EncounterMemory | None = None
     sides, fresh = set(), set()
-    for k in range(20):
-        y = 1.0 if k % 2 == 0 else -1.0
+    for k in range(20):  # off the bow by 11 deg, either side (dead ahead is always PORT)
+        y = 30.0 if k % 2 == 0 else -30.0
         c = contact("slow", 150.0, y, 0.5, 0.0)
         pic, memory = picture([c], own, (3.0, 0.0), PARAMS, memory)
         sides.add(pic.encounters[0].pass_side)
