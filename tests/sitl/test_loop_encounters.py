@@ -35,6 +35,7 @@ from support.loop import (
     LoopResult,
     relative_side,
     run_loop,
+    until_simulation_ends,
 )
 
 pytestmark = pytest.mark.sitl
@@ -290,13 +291,6 @@ def held_to_first_leg(scenario: str, out_dir: Path) -> Path:
     return path
 
 
-def stop_service_when_simulation_ends(sitl: Any, service: Any) -> dict[str, Any]:
-    """The simulator stops itself (--duration-s); then the service is stopped as well."""
-    sitl.proc.wait(timeout=LOCKSTEP_HANG_GUARD_S)  # lockstep: only a hang guard
-    service.terminate()
-    return {}
-
-
 @pytest.mark.parametrize(("scenario", "duration_s"), [
     ("head_on.yaml", 180.0),
     ("crossing_starboard.yaml", 200.0),
@@ -310,7 +304,7 @@ def test_holding_course_would_come_within_the_safety_radius(tmp_path: Path, scen
     """Contacts ignored, routes held: the direct track meets every vessel (judged by truth)."""
     path = held_to_first_leg(scenario, tmp_path / "scenario")
     result = run_loop(tmp_path, path, speedup=SPEEDUP, overrides={"telemetry": {"ais": False}},
-                      max_wall_s=MAX_WALL_S, during=stop_service_when_simulation_ends,
+                      max_wall_s=MAX_WALL_S, during=until_simulation_ends(LOCKSTEP_HANG_GUARD_S),
                       sitl_args=("--duration-s", f"{duration_s:g}"))
     assert result.truth, "no truth summary: the simulator did not finish its log"
     assert not result.events_of("contact"), "contacts were not ignored"

@@ -17,7 +17,7 @@ from typing import Any
 
 import pytest
 from sitl.limits import SPEEDUP, VESSEL_SAFETY_RADIUS_M
-from support.loop import LoopResult, run_loop
+from support.loop import LoopResult, run_loop, until_simulation_ends
 
 pytestmark = pytest.mark.sitl
 
@@ -28,16 +28,9 @@ DURATION_S = 200.0
 MAX_WALL_S = 600.0  # generous for a loaded machine; lockstep makes the voyage the same
 
 
-def stop_service_when_simulation_ends(sitl: Any, service: Any) -> dict[str, Any]:
-    """The simulator stops itself (--duration-s); then the service is stopped as well."""
-    sitl.proc.wait(timeout=MAX_WALL_S)
-    service.terminate()
-    return {}
-
-
 def voyage(tmp_path: Path, **overrides: Any) -> LoopResult:
     return run_loop(tmp_path, SCENARIO, speedup=SPEEDUP, overrides=overrides,
-                    max_wall_s=MAX_WALL_S, during=stop_service_when_simulation_ends,
+                    max_wall_s=MAX_WALL_S, during=until_simulation_ends(MAX_WALL_S),
                     sitl_args=("--duration-s", f"{DURATION_S:g}"), exit_when_done=False)
 
 

@@ -127,6 +127,17 @@ LOCKSTEP_HANG_GUARD_S = 900.0
 and a run that takes 20 s alone took over 90 s with other work on both cores."""
 
 
+def until_simulation_ends(guard_s: float
+                          ) -> Callable[[SitlProcess, subprocess.Popen[str]], dict[str, Any]]:
+    """A `during` for run_loop: the simulator stops itself (--duration-s), then the service is
+    stopped as well; guard_s is only a hang guard (lockstep makes the voyage the same)."""
+    def during(sitl: SitlProcess, service: subprocess.Popen[str]) -> dict[str, Any]:
+        sitl.proc.wait(timeout=guard_s)
+        service.terminate()
+        return {}
+    return during
+
+
 def run_loop(tmp: Path, scenario: str | Path, *, speedup: float | None = None,
              overrides: dict[str, Any] | None = None, max_wall_s: float = 120.0,
              during: Callable[[SitlProcess, subprocess.Popen[str]], dict[str, Any]] | None = None,
