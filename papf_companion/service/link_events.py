@@ -65,9 +65,8 @@ class LinkEvents:
             log(now, "mode", old=event.old, new=event.new,
                 by="operator" if operator else (
                     "vehicle" if event.old in (None, BOOTING) else "service"))
-            if operator and (self.status.engaged or self.cycler.has_steered) \
-                    and not p.commander.shadow:
-                self.report.tell(said.Yielded(event.new, "operator"), now)
+            if operator:
+                self._tell_yielded(said.Yielded(event.new, "operator"), now)
             if operator:
                 p.safety.reset_latch()
                 p.steering.reset_reference()
@@ -76,10 +75,9 @@ class LinkEvents:
             self.status.armed = event.armed
             operator = p.engagement.on_armed_changed(event.armed, now)
             log(now, "armed", armed=event.armed, by="operator" if operator else "vehicle")
-            if operator and (self.status.engaged or self.cycler.has_steered) \
-                    and not p.commander.shadow:
-                self.report.tell(said.Yielded(self.status.mode or "", "operator",
-                                              disarmed=True), now)
+            if operator:
+                self._tell_yielded(said.Yielded(self.status.mode or "", "operator",
+                                                disarmed=True), now)
             if operator:
                 self.cycler.has_steered = False
         elif isinstance(event, ev.CommandResult):
@@ -108,6 +106,12 @@ class LinkEvents:
             p.steering.reset()
             self.cycler.has_steered = False
             self.link_up(now)
+
+    def _tell_yielded(self, told: said.Yielded, now: float) -> None:
+        """An operator's mode change or disarm is told only when we had the boat (engaged, or
+        steered it) and really steer (not in shadow mode)."""
+        if (self.status.engaged or self.cycler.has_steered) and not self.p.commander.shadow:
+            self.report.tell(told, now)
 
     def _vehicle_restarted(self, now: float) -> None:
         """The autopilot restarted (its heartbeat, or its clock, says so): nobody's decision.
