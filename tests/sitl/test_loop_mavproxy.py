@@ -52,6 +52,12 @@ def who(msg: Any) -> tuple[int, int]:
     return msg.get_srcSystem(), msg.get_srcComponent()
 
 
+def mavproxy_logged(root: Path, prefix: str) -> bool:
+    """Whether MAVProxy's tlog already holds a companion text starting with `prefix`."""
+    return any(who(m) == COMPANION and m.get_type() == "STATUSTEXT" and m.text.startswith(prefix)
+               for m in mavproxy_tlog_messages(root))
+
+
 def test_mavproxy_sees_the_service_s_intent_and_its_mode_change_makes_it_yield(
         tmp_path: Path) -> None:
     mp_dir = tmp_path / "mavproxy"
@@ -66,6 +72,9 @@ def test_mavproxy_sees_the_service_s_intent_and_its_mode_change_makes_it_yield(
             stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
             text=True)
         procs.append(mp)
+        assert mp.stdin is not None
+        mp.stdin.write("set flushlogs 1\n")  # every packet reaches its tlog as it arrives
+        mp.stdin.flush()
         texts: list[str] = []
         modes: list[int] = []
         try:
@@ -85,7 +94,6 @@ def test_mavproxy_sees_the_service_s_intent_and_its_mode_change_makes_it_yield(
                         time.sleep(0.05)  # hold simulated time until MAVProxy is on the link
                 elif state == "voyage":
                     if any(t.startswith(f"Clear of {HEAD_ON}") for t in texts):
-                        assert mp.stdin is not None
                         mp.stdin.write("mode MANUAL\n")
                         mp.stdin.flush()
                         state = "mode"
@@ -94,7 +102,8 @@ def test_mavproxy_sees_the_service_s_intent_and_its_mode_change_makes_it_yield(
                     if msg.custom_mode == MANUAL and any(t.startswith("Yielded") for t in texts):
                         state = "yielded"
             assert state == "yielded", (state, texts)
-            time.sleep(1.0)  # MAVProxy logs what it has received
+            while time.monotonic() < end and not mavproxy_logged(mp_dir, "Yielded"):
+                time.sleep(0.2)  # MAVProxy reads and logs at its own pace, the machine's load
         finally:
             pacer.close()
             service.send_signal(signal.SIGTERM)
