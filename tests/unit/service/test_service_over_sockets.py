@@ -71,7 +71,10 @@ def test_the_service_signs_and_ignores_an_unsigned_impostor(tmp_path: Path) -> N
             stop = asyncio.Event()
             task = asyncio.create_task(svc.run(stop))
             await asyncio.to_thread(impostor)
-            await asyncio.sleep(1.0)
+            end = time.monotonic() + 10.0  # a hang guard: the count decides, not the wait
+            while time.monotonic() < end and not svc.codec.counters["bad_signature"]:
+                await asyncio.sleep(0.05)
+            await asyncio.sleep(0.2)
             stop.set()
             await asyncio.wait_for(task, 30.0)
 
