@@ -43,6 +43,7 @@ scoring:
     action_speed_fraction: 0.25    # so is a speed drop by this fraction
     substantial_course_deg: 20.0   # rule 16: substantial
     early_range_m: 100.0           # rule 16: early = first action at least this far (centres)
+    early_reaction_s: 10.0         #   or this soon after an encounter that begins inside it
     stand_on_course_deg: 10.0      # rule 17: kept course within this
     stand_on_speed_mps: 0.4        #   and speed within this
     stand_on_release_m: 60.0       #   until the range is down to this

@@ -6,7 +6,10 @@ the straight-line CPA is within ``risk_cpa_m`` inside ``risk_tcpa_s``; it is cla
 (head-on, crossing give-way / stand-on, overtaking, overtaken) and judged up to the time of the
 closest hull-to-hull approach. The own ship's heading at the start of the encounter is the
 reference: an *action* is a heading change from it of at least ``action_course_deg`` or a
-speed drop by ``action_speed_fraction``. Ranges are centre to centre (what a radar shows).
+speed drop by ``action_speed_fraction``. The reference speed is the speed at the start, or,
+while the own ship is still gathering way then, the speed it reaches when it stops gaining:
+getting up to its passage speed is neither an action nor a change of speed under rule 17.
+Ranges are centre to centre (what a radar shows).
 """
 
 from __future__ import annotations
@@ -48,7 +51,10 @@ class ColregsThresholds:
     substantial_course_deg: float = 20.0
     """Rule 16 substantial action: a heading change at least this large."""
     early_range_m: float = 100.0
-    """Rule 16 early action: taken at a range at least this."""
+    """Rule 16 early action: taken at a range at least this ..."""
+    early_reaction_s: float = 10.0
+    """... or, for an encounter that begins inside that range, this soon after it begins
+    (one AIS report interval of a vessel under way: no earlier action is possible)."""
     stand_on_course_deg: float = 10.0
     """Rule 17 kept course: heading within this of the reference ..."""
     stand_on_speed_mps: float = 0.4
@@ -57,6 +63,8 @@ class ColregsThresholds:
     """... until the range falls to this (rule 17(a)(ii)/(b): then action is allowed)."""
     overtake_clear_m: float = 10.0
     """Rule 13: the overtaking vessel keeps at least this far (hull to hull) clear."""
+    gathering_way_mps2: float = 0.02
+    """Own speed rising faster than this at the start: still gathering way (see the module)."""
 
     @classmethod
     def from_mapping(cls, f: Any, raw: Any, path: str) -> ColregsThresholds:
@@ -135,6 +143,22 @@ def encounter_start(states: Sequence[Mapping[str, Any]], mmsi: int,
     return None
 
 
+def gathered_way(states: Sequence[Mapping[str, Any]], i0: int, i1: int,
+                 th: ColregsThresholds) -> int:
+    """The state the encounter's speed is measured from: ``i0``, or, while the own speed is
+    still rising faster than ``gathering_way_mps2`` there, the first state from which it no
+    longer does (up to ``i1``). Speed before it is no action and no change of speed."""
+    j = i0
+    while j < i1:
+        a, b = states[j], states[j + 1]
+        dt_s = b["t_s"] - a["t_s"]
+        if dt_s <= 0.0 or (b["own"]["speed_mps"] - a["own"]["speed_mps"]) / dt_s \
+                <= th.gathering_way_mps2:
+            break
+        j += 1
+    return j
+
+
 def crossed_ahead(states: Sequence[Mapping[str, Any]], mmsi: int, i0: int, i1: int
                   ) -> bool | None:
     """Did we cross the vessel's track ahead of it (True), astern (False), or never (None)?"""
@@ -163,26 +187,27 @@ def judge_encounter(states: Sequence[Mapping[str, Any]], mmsi: int, cpa_t_s: flo
     assert v0 is not None
     situation = classify(own0, v0, th)
     i1 = max(i for i, s in enumerate(states) if s["t_s"] <= cpa_t_s)
-    ref_h, ref_v = own0["heading_deg"], own0["speed_mps"]
+    i_way = gathered_way(states, i0, i1, th)
+    ref_h, ref_v = own0["heading_deg"], states[i_way]["own"]["speed_mps"]
     first: tuple[float, float, str] | None = None
     max_stbd = max_port = 0.0
     early_deviation: tuple[float, float] | None = None  # rule 17: (t, range) of the first
     port_for_port = None  # rule 17(c): (t, range) of a port turn for a vessel on our port bow
-    for s in states[i0:i1 + 1]:
+    for i, s in enumerate(states[i0:i1 + 1], start=i0):
         own, v = s["own"], _find(s, mmsi)
         if v is None:
             continue
         alt = wrap_deg(own["heading_deg"] - ref_h)
         rng = _range(own, v)
         max_stbd, max_port = max(max_stbd, alt), max(max_port, -alt)
-        slow = own["speed_mps"] <= ref_v * (1.0 - th.action_speed_fraction)
+        dv = 0.0 if i < i_way else own["speed_mps"] - ref_v
+        slow = dv <= -ref_v * th.action_speed_fraction
         if first is None and (abs(alt) >= th.action_course_deg or slow):
             kind = "slow" if abs(alt) < th.action_course_deg else (
                 "starboard" if alt > 0 else "port")
             first = (s["t_s"], rng, kind)
         if early_deviation is None and rng > th.stand_on_release_m and (
-                abs(alt) > th.stand_on_course_deg
-                or abs(own["speed_mps"] - ref_v) > th.stand_on_speed_mps):
+                abs(alt) > th.stand_on_course_deg or abs(dv) > th.stand_on_speed_mps):
             early_deviation = (s["t_s"], rng)
         beta = bearing_rel_deg(own, v["x_m"], v["y_m"])
         if port_for_port is None and alt <= -th.action_course_deg and -112.5 < beta < 0.0:
@@ -192,7 +217,9 @@ def judge_encounter(states: Sequence[Mapping[str, Any]], mmsi: int, cpa_t_s: flo
     side = None if v1 is None else (
         "port" if bearing_rel_deg(s1["own"], v1["x_m"], v1["y_m"]) < 0 else "starboard")
     ahead = crossed_ahead(states, mmsi, i0, len(states) - 1)
-    reasons = _verdict(situation, th, first, max_stbd, side, ahead, early_deviation,
+    early = first is not None and (first[1] >= th.early_range_m or (
+        _range(own0, v0) < th.early_range_m and first[0] - s0["t_s"] <= th.early_reaction_s))
+    reasons = _verdict(situation, th, first, early, max_stbd, side, ahead, early_deviation,
                        port_for_port, cpa_m)
     return {
         "mmsi": mmsi, "situation": situation, "rule": RULES[situation],
@@ -209,7 +236,7 @@ def judge_encounter(states: Sequence[Mapping[str, Any]], mmsi: int, cpa_t_s: flo
 
 
 def _verdict(situation: str, th: ColregsThresholds, first: tuple[float, float, str] | None,
-             max_stbd: float, side: str | None, ahead: bool | None,
+             early: bool, max_stbd: float, side: str | None, ahead: bool | None,
              early_deviation: tuple[float, float] | None,
              port_for_port: tuple[float, float] | None, cpa_m: float) -> list[str]:
     """Why the encounter broke its rule; empty when it kept it."""
@@ -227,9 +254,10 @@ def _verdict(situation: str, th: ColregsThresholds, first: tuple[float, float, s
         else:
             if first[2] == "port":
                 out.append("rule 15/16: first action to port")
-            if first[1] < th.early_range_m:
+            if not early:
                 out.append(f"rule 16: action late, at {first[1]:.0f} m "
-                           f"(< {th.early_range_m:g} m)")
+                           f"(< {th.early_range_m:g} m; an encounter that begins inside it "
+                           f"allows {th.early_reaction_s:g} s)")
             if first[2] != "slow" and max_stbd < th.substantial_course_deg:
                 out.append(f"rule 16: not substantial, {max_stbd:.0f} deg to starboard "
                            f"(< {th.substantial_course_deg:g})")

@@ -24,8 +24,9 @@ DT_S = 0.5
 
 def track(own_turns, vessel_start, vessel_course_deg, vessel_speed, t_end=200.0,
           own_speed=2.0, slow_at=None):
-    """Truth-like states: own starts at (0, 0) heading 000 at `own_speed`; `own_turns` is
-    [(t_s, new_heading_deg)], applied instantly; the vessel steams straight."""
+    """Truth-like states: own starts at (0, 0) heading 000 at `own_speed` (m/s, or a function
+    of time); `own_turns` is [(t_s, new_heading_deg)], applied instantly; the vessel steams
+    straight."""
     states, x, y, h = [], 0.0, 0.0, 0.0
     vx, vy = vessel_start
     c = math.radians(vessel_course_deg)
@@ -34,7 +35,8 @@ def track(own_turns, vessel_start, vessel_course_deg, vessel_speed, t_end=200.0,
         for when, new in own_turns:
             if abs(t - when) < 1e-9:
                 h = new
-        speed = own_speed if slow_at is None or t < slow_at else own_speed * 0.3
+        base = own_speed(t) if callable(own_speed) else own_speed
+        speed = base if slow_at is None or t < slow_at else base * 0.3
         states.append({"t_s": t, "own": {"x_m": x, "y_m": y, "heading_deg": h,
                                          "course_deg": h, "speed_mps": speed},
                        "vessels": [{"mmsi": MMSI, "x_m": vx, "y_m": vy,
@@ -138,3 +140,27 @@ def test_a_speed_drop_counts_as_action():
 def test_crossed_ahead_is_none_when_our_track_is_never_crossed():
     states = track([(10.0, 90.0)], (300.0, 300.0), 270.0, 2.0, t_end=60.0)
     assert crossed_ahead(states, MMSI, 0, len(states) - 1) is None
+
+
+def test_gathering_way_at_the_start_is_no_change_of_speed_for_the_stand_on_vessel():
+    # up from 1 m/s to 2 m/s over the first 10 s, the encounter (a ship from port crossing
+    # at 2 m/s) begins at 1.25 m/s, then course and speed are kept: rule 17 kept; a real
+    # slow-down later still counts
+    def gathering(t):
+        return min(2.0, 1.0 + 0.1 * t)
+    kept = judge(track([], (-150.0, 150.0), 90.0, 2.0, own_speed=gathering))
+    assert kept["situation"] == CROSSING_STAND_ON and kept["start_t_s"] < 5.0
+    assert kept["verdict"] == "pass", kept["reasons"]
+    slowed = judge(track([], (-150.0, 150.0), 90.0, 2.0, own_speed=gathering, slow_at=30.0))
+    assert slowed["first_action"] == "slow" and slowed["first_action_t_s"] == 30.0
+    assert any(r.startswith("rule 17: did not keep course") for r in slowed["reasons"])
+
+
+def test_an_encounter_that_begins_inside_the_early_range_allows_the_reaction_time():
+    # a crossing ship from starboard appears 75 m off: acting 3 s later is as early as it
+    # gets; acting 15 s later (past early_reaction_s) is late
+    prompt = judge(track([(3.0, 60.0)], (53.0, 53.0), 270.0, 2.0, t_end=80.0))
+    assert prompt["situation"] == CROSSING_GIVE_WAY and prompt["start_range_m"] < 100.0
+    assert not any("action late" in r for r in prompt["reasons"]), prompt["reasons"]
+    slow = judge(track([(15.0, 60.0)], (53.0, 53.0), 270.0, 2.0, t_end=80.0))
+    assert any("action late" in r for r in slow["reasons"]), slow["reasons"]
