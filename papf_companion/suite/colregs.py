@@ -9,7 +9,10 @@ reference: an *action* is a heading change from it of at least ``action_course_d
 speed drop by ``action_speed_fraction``. The reference speed is the speed at the start, or,
 while the own ship is still gathering way then, the speed it reaches when it stops gaining:
 getting up to its passage speed is neither an action nor a change of speed under rule 17.
-Ranges are centre to centre (what a radar shows).
+Given the run's passage plan (:mod:`papf_companion.suite.passage`: the same run without
+traffic), the reference at each state is the passage's heading and speed at the nearest point
+of its track instead, so that an alteration the chart asks for is no action. Ranges are centre
+to centre (what a radar shows).
 """
 
 from __future__ import annotations
@@ -17,7 +20,10 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from papf_companion.suite.passage import Passage
 
 HEAD_ON = "head-on"
 CROSSING_GIVE_WAY = "crossing give-way"
@@ -177,8 +183,10 @@ def crossed_ahead(states: Sequence[Mapping[str, Any]], mmsi: int, i0: int, i1: i
 
 
 def judge_encounter(states: Sequence[Mapping[str, Any]], mmsi: int, cpa_t_s: float,
-                    cpa_m: float, th: ColregsThresholds) -> dict[str, Any] | None:
-    """The encounter with one vessel and its verdict; None when it never was a risk."""
+                    cpa_m: float, th: ColregsThresholds, passage: Passage | None = None
+                    ) -> dict[str, Any] | None:
+    """The encounter with one vessel and its verdict; None when it never was a risk. With a
+    `passage`, actions are departures from it rather than from the start's heading and speed."""
     i0 = encounter_start(states, mmsi, th)
     if i0 is None or states[i0]["t_s"] > cpa_t_s:
         return None
@@ -197,10 +205,12 @@ def judge_encounter(states: Sequence[Mapping[str, Any]], mmsi: int, cpa_t_s: flo
         own, v = s["own"], _find(s, mmsi)
         if v is None:
             continue
+        if passage is not None:
+            ref_h, ref_v = passage.at(own["x_m"], own["y_m"])
         alt = wrap_deg(own["heading_deg"] - ref_h)
         rng = _range(own, v)
         max_stbd, max_port = max(max_stbd, alt), max(max_port, -alt)
-        dv = 0.0 if i < i_way else own["speed_mps"] - ref_v
+        dv = 0.0 if passage is None and i < i_way else own["speed_mps"] - ref_v
         slow = dv <= -ref_v * th.action_speed_fraction
         if first is None and (abs(alt) >= th.action_course_deg or slow):
             kind = "slow" if abs(alt) < th.action_course_deg else (
@@ -231,6 +241,7 @@ def judge_encounter(states: Sequence[Mapping[str, Any]], mmsi: int, cpa_t_s: flo
         "first_action_range_m": round(first[1], 1) if first else None,
         "max_starboard_deg": round(max_stbd, 1), "max_port_deg": round(max_port, 1),
         "side_at_cpa": side, "crossed_ahead": ahead,
+        "reference": "start" if passage is None else "passage",
         "verdict": "fail" if reasons else "pass", "reasons": reasons,
     }
 

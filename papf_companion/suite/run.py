@@ -20,6 +20,7 @@ from typing import Any
 import yaml
 
 from papf_companion.suite.colregs import ColregsThresholds
+from papf_companion.suite.passage import Passage, needs_passage, passage_scenario
 from papf_companion.suite.score import error_row, score_run
 from papf_companion.suite.spec import RunSpec, deep_merge
 
@@ -77,16 +78,36 @@ def run_task(task: RunTask) -> dict[str, Any]:
 
 
 def _run(task: RunTask, out: Path, wall0: float) -> dict[str, Any]:
-    from papf_companion.demo import run as demo
     from papf_companion.demo.summary import build_summary
-    from papf_companion.service.config import load_service_config
 
     spec = task.spec
+    status, states, truth, cfg, args = _voyage(task, spec.scenario, out)
+    wall_s = time.monotonic() - wall0
+    passage = None
+    if needs_passage(spec.scenario, cfg.chart.channels):
+        # the same voyage without traffic: what the chart alone makes the boat do
+        p_states = _voyage(task, passage_scenario(spec.scenario), out / "passage")[1]
+        passage = Passage(p_states) if p_states else None
+    summary = build_summary(status, truth, states, args, wall_s, cfg, out)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    row, encounters = score_run(spec.name, spec.situation, params_label(spec), summary, states,
+                                cfg.planner.cruise_speed_mps, task.colregs, wall_s,
+                                cfg.chart.channels, passage)
+    (out / "score.json").write_text(json.dumps({"row": row, "encounters": encounters},
+                                               indent=2) + "\n")
+    return {"row": row, "encounters": encounters}
+
+
+def _voyage(task: RunTask, scenario_data: dict[str, Any], out: Path) -> tuple[Any, ...]:
+    """Sail one scenario into `out`: (service status, truth states, truth, config, args)."""
+    from papf_companion.demo import run as demo
+    from papf_companion.service.config import load_service_config
+
     out.mkdir(parents=True, exist_ok=True)
     for stale in STALE:
         (out / stale).unlink(missing_ok=True)
     scenario = out / "scenario.yaml"
-    scenario.write_text(yaml.safe_dump(spec.scenario, sort_keys=False), encoding="utf-8")
+    scenario.write_text(yaml.safe_dump(scenario_data, sort_keys=False), encoding="utf-8")
     base = out / "base_service.yaml"
     base.write_text(yaml.safe_dump(base_config(task), sort_keys=False), encoding="utf-8")
     draft = demo.service_config_for(scenario, base, "tcp:127.0.0.1:5760", None, out)
@@ -102,15 +123,7 @@ def _run(task: RunTask, out: Path, wall0: float) -> dict[str, Any]:
             status = asyncio.run(demo.run_service(cfg, out, args, handle_signals=False))
     finally:
         demo.stop_simulator(proc)
-    wall_s = time.monotonic() - wall0
     states, truth = demo.read_truth(out / "truth.jsonl")
-    summary = build_summary(status, truth, states, args, wall_s, cfg, out)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if not task.keep_tlogs:
         (out / "vehicle.tlog").unlink(missing_ok=True)
-    row, encounters = score_run(spec.name, spec.situation, params_label(spec), summary, states,
-                                cfg.planner.cruise_speed_mps, task.colregs, wall_s,
-                                cfg.chart.channels)
-    (out / "score.json").write_text(json.dumps({"row": row, "encounters": encounters},
-                                               indent=2) + "\n")
-    return {"row": row, "encounters": encounters}
+    return status, states, truth, cfg, args

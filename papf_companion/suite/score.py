@@ -14,6 +14,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from papf_companion.suite.colregs import ColregsThresholds, judge_encounter
+from papf_companion.suite.passage import Passage
 
 ROW_FIELDS = (
     "run", "situation", "params", "status", "ok", "reached", "goals", "collisions",
@@ -29,7 +30,7 @@ ENCOUNTER_FIELDS = (
     "run", "situation_of_run", "mmsi", "name", "situation", "rule", "start_t_s",
     "start_range_m", "start_bearing_deg", "cpa_m", "cpa_t_s", "first_action",
     "first_action_t_s", "first_action_range_m", "max_starboard_deg", "max_port_deg",
-    "side_at_cpa", "crossed_ahead", "verdict", "reasons",
+    "side_at_cpa", "crossed_ahead", "reference", "verdict", "reasons",
 )
 
 
@@ -93,10 +94,11 @@ def heading_reversals(states: Sequence[Mapping[str, Any]],
 
 def score_run(name: str, situation: str, params: str, summary: Mapping[str, Any],
               states: Sequence[Mapping[str, Any]], cruise_mps: float,
-              th: ColregsThresholds, wall_s: float, channels: Sequence[Any] = ()
-              ) -> tuple[dict[str, Any], list[dict]]:
+              th: ColregsThresholds, wall_s: float, channels: Sequence[Any] = (),
+              passage: Passage | None = None) -> tuple[dict[str, Any], list[dict]]:
     """The results row and the encounter rows of one finished run (`channels`: the charted
-    channels, for the share of the time in them spent on the starboard side)."""
+    channels, for the share of the time in them spent on the starboard side; `passage`: the
+    run sailed without traffic, which the encounters' actions are measured from)."""
     approaches = summary.get("closest_approaches", {})
     vessels = {k: a for k, a in approaches.items() if k.startswith("vessel:")}
     statics = [a["distance_m"] for k, a in approaches.items() if k.startswith("obstacle:")]
@@ -104,7 +106,7 @@ def score_run(name: str, situation: str, params: str, summary: Mapping[str, Any]
     encounters = []
     for key, a in sorted(vessels.items()):
         mmsi = int(key.split(":", 1)[1])
-        e = judge_encounter(states, mmsi, a["t_s"], a["distance_m"], th)
+        e = judge_encounter(states, mmsi, a["t_s"], a["distance_m"], th, passage)
         if e is not None:
             encounters.append({"run": name, "situation_of_run": situation, "name":
                                names.get(mmsi, str(mmsi)), **e,

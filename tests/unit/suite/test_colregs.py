@@ -16,6 +16,7 @@ from papf_companion.suite.colregs import (
     crossed_ahead,
     judge_encounter,
 )
+from papf_companion.suite.passage import Passage, needs_passage, passage_scenario
 
 TH = ColregsThresholds()
 MMSI = 7
@@ -57,6 +58,14 @@ def judge(states):
         return math.hypot(v["x_m"] - s["own"]["x_m"], v["y_m"] - s["own"]["y_m"])
     best = min(states, key=d)
     return judge_encounter(states, MMSI, best["t_s"], d(best), TH)
+
+
+def judge_with(states, passage):
+    def d(s):
+        v = s["vessels"][0]
+        return math.hypot(v["x_m"] - s["own"]["x_m"], v["y_m"] - s["own"]["y_m"])
+    best = min(states, key=d)
+    return judge_encounter(states, MMSI, best["t_s"], d(best), TH, passage)
 
 
 def test_head_on_starboard_alteration_passing_port_to_port_passes():
@@ -164,3 +173,37 @@ def test_an_encounter_that_begins_inside_the_early_range_allows_the_reaction_tim
     assert not any("action late" in r for r in prompt["reasons"]), prompt["reasons"]
     slow = judge(track([(15.0, 60.0)], (53.0, 53.0), 270.0, 2.0, t_end=80.0))
     assert any("action late" in r for r in slow["reasons"]), slow["reasons"]
+
+
+def test_an_alteration_the_passage_makes_too_is_no_action_one_beyond_it_is():
+    # an island makes the boat come round to 030 at 20 s, with or without traffic: against
+    # the passage that is the course kept (rule 17 kept); against the start's heading it is
+    # a change of course. A further 20 deg to starboard at 40 s breaks rule 17 either way.
+    start = (-150.0, 150.0)
+    passage = Passage(track([(20.0, 30.0)], (1e6, 1e6), 90.0, 0.0))  # own track only
+    real = track([(20.0, 30.0)], start, 90.0, 2.0)
+    d = judge_with(real, passage)
+    assert d["situation"] == CROSSING_STAND_ON and d["reference"] == "passage"
+    assert d["verdict"] == "pass", d["reasons"]
+    assert judge(real)["verdict"] == "fail"
+    turned = judge_with(track([(20.0, 30.0), (40.0, 50.0)], start, 90.0, 2.0), passage)
+    assert turned["first_action"] == "starboard" and turned["first_action_t_s"] == 40.0
+    assert any(r.startswith("rule 17: did not keep course") for r in turned["reasons"])
+
+
+def test_the_passage_is_read_at_the_nearest_point_of_its_track():
+    p = Passage(track([(20.0, 90.0)], (1e6, 1e6), 0.0, 0.0, t_end=60.0))
+    assert p.at(0.0, 10.0) == (0.0, 2.0)  # on the first leg, heading north
+    assert p.at(30.0, 42.0) == (90.0, 2.0)  # on the second, heading east
+    with pytest.raises(ValueError):
+        Passage([])
+
+
+def test_a_passage_is_sailed_for_traffic_among_charted_features_only():
+    scen = {"traffic": [{"mmsi": 1}], "obstacles": [{"name": "island"}], "seed": 3}
+    assert needs_passage(scen, ())
+    assert passage_scenario(scen) == {"traffic": [], "obstacles": [{"name": "island"}],
+                                      "seed": 3}
+    assert not needs_passage({**scen, "obstacles": []}, ())  # open water: the start's heading
+    assert needs_passage({**scen, "obstacles": []}, ("a channel",))
+    assert not needs_passage({**scen, "traffic": []}, ())
