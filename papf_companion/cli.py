@@ -7,6 +7,7 @@ they never end in a traceback.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import sys
 from pathlib import Path
@@ -146,6 +147,13 @@ def _analyze_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     words = sys.argv[1:] if argv is None else argv
+    if argv is None and words[:1] == ["analyze"]:
+        # A log analysis is one pass that makes a message object per decoded record and no
+        # garbage cycles to speak of (the same peak memory either way): Python's cyclic
+        # collector, which walks the live objects again and again as they pile up, was a
+        # tenth of the CPU of the copter test log and a sixth of a small boat log's. Only
+        # in the command's own process: a program calling `main` keeps its collector.
+        gc.disable()
     parser = _analyze_parser() if words[:1] == ["analyze"] else build_parser()
     args = parser.parse_args(argv)
     args.own_process = argv is None  # started as the console command, not called from a program

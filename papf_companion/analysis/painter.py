@@ -11,6 +11,7 @@ this one.
 
 from __future__ import annotations
 
+import gc
 import os
 import pickle
 import select
@@ -231,6 +232,11 @@ def _reply(jobs: Any, frames: dict[str, Any]) -> Any:
 
 def _serve(jobs_fd: int, reply_fd: int) -> None:
     """The drawing process: import, prepare while the log is read, draw what it is sent."""
+    # No cyclic garbage collection (as in the command's own process, see `cli.main`): the
+    # process lives a second or two and leaves little garbage, and collecting, which walks
+    # every object (and, in a forked process, writes to the pages it shares with its parent,
+    # each write a copy), was about a tenth of its CPU.
+    gc.disable()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # told to stop, it stops (whatever it inherited)
     _imports()

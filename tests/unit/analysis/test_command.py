@@ -216,3 +216,23 @@ def test_a_scenario_far_from_the_track_is_a_problem(tmp_path: Path, capsys) -> N
                       str(tmp_path / "p"), "--no-figures")
     s = json.loads((tmp_path / "p" / "summary.json").read_text())
     assert "obstacles_far_from_track" not in {p["kind"] for p in s["problems"]}
+
+
+def test_only_the_command_s_own_process_turns_the_garbage_collector_off(tmp_path: Path,
+                                                                           capsys) -> None:
+    import gc
+    import subprocess
+    import sys
+
+    log = str(TLOG_DIR / GUIDED_LOG)
+    code, _text, err = _run(capsys, log, "--out", str(tmp_path / "called"), "--no-figures")
+    assert code == 0, err
+    assert gc.isenabled()  # a program calling main keeps its collector
+    own = ("import gc, sys\nfrom papf_companion.cli import main\n"
+           "sys.argv = ['papf-companion', *sys.argv[1:]]\nmain()\nprint(gc.isenabled())")
+    done = subprocess.run([sys.executable, "-c", own, "analyze", log, "--out",
+                           str(tmp_path / "own"), "--no-progress", "--no-figures"],
+                          capture_output=True, text=True, check=True, timeout=300)
+    assert done.stdout.splitlines()[-1] == "False"
+    assert (tmp_path / "own" / "summary.json").read_bytes() == (
+        tmp_path / "called" / "summary.json").read_bytes()
