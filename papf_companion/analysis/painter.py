@@ -90,10 +90,16 @@ def _imports() -> None:
     # Modules matplotlib imports at its top but uses only for what these figures never do,
     # loaded if ever used: EXIF tag tables (Pillow reads them for photographs' metadata),
     # dateutil's date parser (for axes of date strings) and the Adobe glyph names (for TeX
-    # fonts), together about a tenth of the import.
+    # fonts), together about a tenth of the import; dateutil's time zones (for date axes
+    # given a zone by name; they load the system's zoneinfo machinery), the triangular-grid
+    # plots (Axes.tricontour and co., which Axes takes as it is defined) and plistlib (for
+    # macOS font lists), together about another eighth.
     _deferred("PIL.ExifTags")
     _deferred("dateutil.parser", ("parse",))  # matplotlib.dates vectorizes `parse`
     _deferred("fontTools.agl")
+    _deferred("dateutil.tz")
+    _deferred("matplotlib.tri", ("tricontour", "tricontourf", "tripcolor", "triplot"))
+    _deferred("plistlib")
     import matplotlib
 
     matplotlib.use("Agg")

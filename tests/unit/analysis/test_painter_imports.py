@@ -39,9 +39,14 @@ if quick:
                          "pymavlink", "shapely", "pymap3d") if m in sys.modules]
     print("loaded:", heavy)
     print("deferred:", [type(sys.modules.get(m)).__name__ for m in (
-        "PIL.ExifTags", "dateutil.parser", "fontTools.agl", "mpl_toolkits.mplot3d")])
+        "PIL.ExifTags", "dateutil.parser", "fontTools.agl", "mpl_toolkits.mplot3d",
+        "dateutil.tz", "matplotlib.tri", "plistlib")])
     import dateutil.parser
     print(dateutil.parser.parse("2026-01-02T03:04:05").year)
+    import dateutil.tz
+    from matplotlib.figure import Figure
+    print(dateutil.tz.gettz("UTC") is not None,
+          type(Figure().add_subplot().triplot([0, 1, 0], [0, 0, 1])).__name__)
 """
 
 
@@ -59,8 +64,10 @@ def test_the_drawing_process_imports_none_of_the_analysis_and_draws_the_same_pix
     quick = _render(plans, "quick")
     plain = _render(plans, "plain")
     assert quick[2] == "loaded: []"  # plans unpickle and draw without the analysis modules
-    assert quick[3] == "deferred: ['Deferred', 'Deferred', 'Deferred', 'NoneType']"
+    assert quick[3] == ("deferred: ['Deferred', 'Deferred', 'Deferred', 'NoneType', "
+                        "'Deferred', 'Deferred', 'Deferred']")
     assert quick[4] == "2026"  # a deferred module still works when it is used
+    assert quick[5] == "True list"  # and so do time zones and triangular-grid plots
     assert quick[:2] == plain[:2]  # no pixel changes
     assert len(set(quick[:2])) == 2 and all(len(h) == len(hashlib.sha256().hexdigest())
                                              for h in quick[:2])
