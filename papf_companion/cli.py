@@ -147,7 +147,8 @@ def _analyze_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     words = sys.argv[1:] if argv is None else argv
-    if argv is None and words[:1] == ["analyze"]:
+    own_analysis = argv is None and words[:1] == ["analyze"]
+    if own_analysis:
         # A log analysis is one pass that makes a message object per decoded record and no
         # garbage cycles to speak of (the same peak memory either way): Python's cyclic
         # collector, which walks the live objects again and again as they pile up, was a
@@ -167,6 +168,14 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into a pager or `head` that closed early
         sys.stderr.close()
         return 0
+    finally:
+        if own_analysis:
+            # Nor at exit, where the interpreter's last collection would walk everything
+            # still alive (numpy's, pymavlink's and the log's objects) to free memory the
+            # system takes back anyway: frozen, it is skipped; the rest of the shutdown
+            # (atexit, flushing) is as ever. That collection was most of the exit, which
+            # took 0.18 to 0.20 s after the analysis against 0.05 to 0.06 s frozen.
+            gc.freeze()
 
 
 if __name__ == "__main__":

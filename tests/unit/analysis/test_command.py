@@ -220,6 +220,7 @@ def test_a_scenario_far_from_the_track_is_a_problem(tmp_path: Path, capsys) -> N
 
 def test_only_the_command_s_own_process_turns_the_garbage_collector_off(tmp_path: Path,
                                                                            capsys) -> None:
+    """Off while it runs, and what is alive at the end frozen out of the exit's collection."""
     import gc
     import subprocess
     import sys
@@ -228,11 +229,13 @@ def test_only_the_command_s_own_process_turns_the_garbage_collector_off(tmp_path
     code, _text, err = _run(capsys, log, "--out", str(tmp_path / "called"), "--no-figures")
     assert code == 0, err
     assert gc.isenabled()  # a program calling main keeps its collector
+    assert gc.get_freeze_count() == 0
     own = ("import gc, sys\nfrom papf_companion.cli import main\n"
-           "sys.argv = ['papf-companion', *sys.argv[1:]]\nmain()\nprint(gc.isenabled())")
+           "sys.argv = ['papf-companion', *sys.argv[1:]]\nmain()\n"
+           "print(gc.isenabled(), gc.get_freeze_count() > 0)")
     done = subprocess.run([sys.executable, "-c", own, "analyze", log, "--out",
                            str(tmp_path / "own"), "--no-progress", "--no-figures"],
                           capture_output=True, text=True, check=True, timeout=300)
-    assert done.stdout.splitlines()[-1] == "False"
+    assert done.stdout.splitlines()[-1] == "False True"
     assert (tmp_path / "own" / "summary.json").read_bytes() == (
         tmp_path / "called" / "summary.json").read_bytes()
