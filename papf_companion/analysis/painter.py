@@ -11,6 +11,7 @@ this one.
 
 from __future__ import annotations
 
+import gc
 import os
 import pickle
 import select
@@ -89,10 +90,16 @@ def _imports() -> None:
     # Modules matplotlib imports at its top but uses only for what these figures never do,
     # loaded if ever used: EXIF tag tables (Pillow reads them for photographs' metadata),
     # dateutil's date parser (for axes of date strings) and the Adobe glyph names (for TeX
-    # fonts), together about a tenth of the import.
+    # fonts), together about a tenth of the import; dateutil's time zones (for date axes
+    # given a zone by name; they load the system's zoneinfo machinery), the triangular-grid
+    # plots (Axes.tricontour and co., which Axes takes as it is defined) and plistlib (for
+    # macOS font lists), together about another eighth.
     _deferred("PIL.ExifTags")
     _deferred("dateutil.parser", ("parse",))  # matplotlib.dates vectorizes `parse`
     _deferred("fontTools.agl")
+    _deferred("dateutil.tz")
+    _deferred("matplotlib.tri", ("tricontour", "tricontourf", "tripcolor", "triplot"))
+    _deferred("plistlib")
     import matplotlib
 
     matplotlib.use("Agg")
@@ -231,6 +238,11 @@ def _reply(jobs: Any, frames: dict[str, Any]) -> Any:
 
 def _serve(jobs_fd: int, reply_fd: int) -> None:
     """The drawing process: import, prepare while the log is read, draw what it is sent."""
+    # No cyclic garbage collection (as in the command's own process, see `cli.main`): the
+    # process lives a second or two and leaves little garbage, and collecting, which walks
+    # every object (and, in a forked process, writes to the pages it shares with its parent,
+    # each write a copy), was about a tenth of its CPU.
+    gc.disable()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the main process's to handle
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # told to stop, it stops (whatever it inherited)
     _imports()
