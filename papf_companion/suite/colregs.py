@@ -267,8 +267,8 @@ def _verdict(situation: str, th: ColregsThresholds, first: tuple[float, float, s
                 out.append("rule 15/16: first action to port")
             if not early:
                 out.append(f"rule 16: action late, at {first[1]:.0f} m "
-                           f"(< {th.early_range_m:g} m; an encounter that begins inside it "
-                           f"allows {th.early_reaction_s:g} s)")
+                           f"(< {th.early_range_m:g} m, or more than {th.early_reaction_s:g} s "
+                           f"after an encounter that begins inside it)")
             if first[2] != "slow" and max_stbd < th.substantial_course_deg:
                 out.append(f"rule 16: not substantial, {max_stbd:.0f} deg to starboard "
                            f"(< {th.substantial_course_deg:g})")

@@ -78,7 +78,7 @@ def summary_markdown(title: str, rows: Sequence[Mapping[str, Any]],
         es = [e for e in encounters if e["situation"] == situation]
         if not es:
             continue
-        reasons = Counter(r.split(":")[0] + ":" + r.split(":", 1)[1].split(",")[0]
+        reasons = Counter(r.partition(":")[0] + ":" + r.partition(":")[2].split(",")[0]
                           for e in es for r in str(e["reasons"]).split("; ") if r)
         common = reasons.most_common(1)[0][0] if reasons else ""
         lines.append(f"| {situation} | {rule} | {len(es)} | "

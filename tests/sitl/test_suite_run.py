@@ -104,3 +104,25 @@ def test_sweep_over_two_parameters_writes_one_table_and_its_plot(tmp_path: Path)
         ("100", "40"), ("100", "80"), ("400", "40"), ("400", "80")]
     assert (out / "sweep.png").stat().st_size > 20_000
     assert "## Per parameter combination" in (out / "summary.md").read_text()
+
+
+def test_a_run_among_islands_is_judged_against_its_passage_sailed_without_traffic(
+        tmp_path: Path):
+    out = tmp_path / "out"
+    main(["suite", "run", str(ROOT / "config" / "suites" / "random.yaml"), "--only",
+          "random-005", "--workers", "1", "--out", str(out)])
+    run = out / "runs" / "random-005"
+    states, _ = read_truth(run / "truth.jsonl")
+    passage, _ = read_truth(run / "passage" / "truth.jsonl")
+    scenario = yaml.safe_load((run / "scenario.yaml").read_text())
+    assert scenario["traffic"] and scenario["obstacles"]
+    assert {v["mmsi"] for s in states for v in s.get("vessels", [])}
+    assert not [v for s in passage for v in s.get("vessels", [])]  # the same voyage, no ships
+    assert yaml.safe_load((run / "passage" / "scenario.yaml").read_text()) == \
+        {**scenario, "traffic": []}
+    # the passage goes round the island too: it is not the straight start heading
+    start_deg = passage[0]["own"]["heading_deg"]
+    assert max(abs((s["own"]["heading_deg"] - start_deg + 180.0) % 360.0 - 180.0)
+               for s in passage if s["own"]["speed_mps"] > 1.0) > 10.0
+    encounters = rows_of(out / "encounters.csv")
+    assert encounters and {e["reference"] for e in encounters} == {"passage"}

@@ -173,6 +173,8 @@ def test_an_encounter_that_begins_inside_the_early_range_allows_the_reaction_tim
     assert not any("action late" in r for r in prompt["reasons"]), prompt["reasons"]
     slow = judge(track([(15.0, 60.0)], (53.0, 53.0), 270.0, 2.0, t_end=80.0))
     assert any("action late" in r for r in slow["reasons"]), slow["reasons"]
+    # the tables join an encounter's reasons with "; " and split them again
+    assert all(";" not in r for r in slow["reasons"])
 
 
 def test_an_alteration_the_passage_makes_too_is_no_action_one_beyond_it_is():
