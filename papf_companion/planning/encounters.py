@@ -70,7 +70,6 @@ class EncounterDecision:
     pass_side: PassSide
     imminent: bool = False
     keep_out_enu_rad: float | None = None
-    reference_course_enu_rad: float | None = None  # our heading when it began (stand-on)
     contact_underway: bool = True  # the contact had a course when this was decided
 
 
@@ -191,7 +190,6 @@ def contact_row(
             role_of(situation),
             side,
             keep_out_enu_rad=keep_out_direction(side, own.heading_enu_rad),
-            reference_course_enu_rad=own.heading_enu_rad,
             contact_underway=underway,
         )
     if (

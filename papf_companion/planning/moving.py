@@ -121,7 +121,6 @@ def _traffic(rows: list[ContactRow], params: MovingParams) -> Traffic:
             role=d.role.value if d is not None else "none",
             pass_side=d.pass_side.value if d is not None else "none",
             imminent=d.imminent if d is not None else False,
-            reference_course_enu_rad=d.reference_course_enu_rad if d is not None else None,
         ))
     return Traffic(tuple(out), params.seamanship_params())
 

@@ -68,6 +68,8 @@ class SeamanshipMemory:
     base_course_enu_rad: float = 0.0
     level: int = 0
     acted: tuple[str, ...] = ()  # vessels given way to in this encounter: no stand-on after
+    stand_on_courses: tuple[tuple[str, float], ...] = ()
+    """(vessel, the goal course when it was first our stand-on vessel): the course we keep."""
 
 
 @dataclass(frozen=True)
@@ -168,6 +170,9 @@ def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     if not p.enabled or not traffic.contacts:
         return Advice(), SeamanshipMemory()
     goal_course = math.atan2(goal_xy_m[1] - y_m, goal_xy_m[0] - x_m)
+    known = dict(memory.stand_on_courses)
+    courses = tuple(sorted((c.contact_id, known.get(c.contact_id, goal_course))
+                           for c in traffic.contacts if c.role == "stand_on"))
     gx, gy = cruise_speed_mps * math.cos(goal_course), cruise_speed_mps * math.sin(goal_course)
     own_v = (speed_mps * math.cos(heading_enu_rad), speed_mps * math.sin(heading_enu_rad))
     held = set(memory.engaged)
@@ -177,8 +182,8 @@ def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     acted = tuple(i for i in memory.acted if i in present)
     if not triggers:
         advice = _stand_on(x_m, y_m, heading_enu_rad, speed_mps, traffic, set(acted),
-                           (gx, gy))
-        return advice, SeamanshipMemory(acted=acted)
+                           (gx, gy), dict(courses))
+        return advice, SeamanshipMemory(acted=acted, stand_on_courses=courses)
 
     ids = {c.contact_id for c in triggers}
     fresh = not (held & ids)
@@ -209,7 +214,7 @@ def advise(x_m: float, y_m: float, heading_enu_rad: float, speed_mps: float,
     advice = Advice("give_way", course, cand.speed_mps, False, tuple(sorted(ids)), reason,
                     cand.side * cand.alteration_rad)
     acted = tuple(sorted(set(acted) | ids))
-    return advice, SeamanshipMemory(tuple(sorted(ids)), base, index, acted)
+    return advice, SeamanshipMemory(tuple(sorted(ids)), base, index, acted, courses)
 
 
 def _choose(margins: list[float], held: int | None, relax_m: float) -> tuple[int, bool]:
@@ -232,9 +237,16 @@ def _choose(margins: list[float], held: int | None, relax_m: float) -> tuple[int
 
 
 def _stand_on(x: float, y: float, heading: float, speed: float, traffic: Traffic,
-              acted: set[str], goal_v: tuple[float, float]) -> Advice:
+              acted: set[str], goal_v: tuple[float, float], kept: dict[str, float]
+              ) -> Advice:
     """Rule 17(a): keep course and speed while a vessel that must give way to us approaches
-    (not one we have already manoeuvred for: that encounter is ours to finish)."""
+    (not one we have already manoeuvred for: that encounter is ours to finish).
+
+    The course kept (`kept`) is the attraction's: the goal course when the vessel first
+    became ours to stand on for, with the chart's field acting on it as before, so the boat
+    keeps to the passage it was making. (Holding our heading of that moment instead counted
+    the field's deflection twice, the heading already has it and the field adds it again:
+    near an island that turned a boat standing on 10 deg off its passage.)"""
     p = traffic.params
     own_vx, own_vy = speed * math.cos(heading), speed * math.sin(heading)
     for c in traffic.contacts:
@@ -249,7 +261,7 @@ def _stand_on(x: float, y: float, heading: float, speed: float, traffic: Traffic
         if cpa >= required and cpa_margin_m(c, x, y, goal_v[0], goal_v[1], required, p) >= 0.0:
             continue  # clear on our course and on the goal's: no risk of collision (rule 17
             # applies only with one), so the goal course is free to take
-        course = c.reference_course_enu_rad if c.reference_course_enu_rad is not None else heading
+        course = kept.get(c.contact_id, math.atan2(goal_v[1], goal_v[0]))
         return Advice("stand_on", course, None, True, (c.contact_id,),
                       f"standing on for {c.contact_id}: course and speed kept")
     return Advice()

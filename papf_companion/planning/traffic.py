@@ -48,7 +48,6 @@ class TrafficContact:
     role: str = "none"
     pass_side: str = "none"
     imminent: bool = False
-    reference_course_enu_rad: float | None = None  # our course when the encounter began
 
     @property
     def speed_mps(self) -> float:

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from papf_companion.planning import OwnShip
 from papf_companion.planning.colregs import PassSide, Situation
 from papf_companion.planning.moving import moving_obstacles
@@ -121,8 +123,7 @@ def test_keeping_pace_beside_a_stand_on_vessel_across_the_goal_course_we_act() -
     side = heading + 0.5 * math.pi
     vessel = TrafficContact("t3", 60.0 * math.cos(side), 60.0 * math.sin(side),
                             2.0 * math.cos(math.radians(45.0)), 2.0 * math.sin(math.radians(45.0)),
-                            4.3, situation="crossing_stand_on", role="stand_on",
-                            reference_course_enu_rad=heading)
+                            4.3, situation="crossing_stand_on", role="stand_on")
     traffic = Traffic((vessel,), SEAMANSHIP.seamanship_params())
     advice, _ = advise(0.0, 0.0, heading, 2.0, (-150.0, 300.0), traffic, CRUISE_MPS,
                        V_MIN_MPS, None)
@@ -137,18 +138,17 @@ def test_standing_on_for_a_vessel_that_closes_is_kept() -> None:
     course = heading - 0.5 * math.pi
     vessel = TrafficContact("t3", 200.0 * math.cos(side), 200.0 * math.sin(side),
                             2.0 * math.cos(course), 2.0 * math.sin(course), 4.3,
-                            situation="crossing_stand_on", role="stand_on",
-                            reference_course_enu_rad=heading)
+                            situation="crossing_stand_on", role="stand_on")
     # It meets our track 200 m ahead of where we are: offset its start along our heading.
     ahead = (200.0 * math.cos(heading), 200.0 * math.sin(heading))
     vessel = TrafficContact(vessel.contact_id, vessel.x_m + ahead[0], vessel.y_m + ahead[1],
                             vessel.vx_mps, vessel.vy_mps, 4.3, situation="crossing_stand_on",
-                            role="stand_on", reference_course_enu_rad=heading)
+                            role="stand_on")
     traffic = Traffic((vessel,), SEAMANSHIP.seamanship_params())
     advice, _ = advise(0.0, 0.0, heading, 2.0, (500.0 * math.cos(heading),
                                                 500.0 * math.sin(heading)),
                        traffic, CRUISE_MPS, V_MIN_MPS, None)
-    assert advice.action == "stand_on" and advice.course_enu_rad == heading
+    assert advice.action == "stand_on" and advice.course_enu_rad == pytest.approx(heading)
 
 
 def test_overtaking_a_vessel_dead_ahead_on_the_goal_course_turns_to_starboard() -> None:

@@ -14,9 +14,10 @@ import math
 
 import numpy as np
 import pytest
+import shapely
 from unit.planning.seaway import EAST, NORTH, SOUTH, WEST, Ship, reversals, sail
 
-from papf_companion.planning import Goal, OwnShip, Status
+from papf_companion.planning import Goal, ObstacleSet, OwnShip, Status
 from papf_companion.planning.moving_inputs import MovingParams
 from papf_companion.planning.seamanship import (
     SeamanshipMemory,
@@ -240,3 +241,28 @@ def test_seamanship_off_is_the_paper_prediction(course: float) -> None:
     assert off.traffic is not None and not off.traffic.params.enabled
     assert len(off.predicted) == 1
     assert on.traffic is not None and len(on.predicted) == 0  # a moving vessel: the layer acts
+
+
+def test_standing_on_near_an_island_keeps_the_passage_it_was_making() -> None:
+    """A ship from port that becomes a risk (TCPA inside the 300 s horizon) while an island
+    ahead is deflecting us to starboard: standing on keeps the course and speed of the passage,
+    i.e. what the boat does with no ship at all, with the island's field acting as before. Held
+    on our heading of that moment, the island's deflection was counted twice: 4-6 deg more to
+    starboard for the whole time we stood on."""
+    island = ObstacleSet([shapely.Point(-16.6, 162.3).buffer(21.6)], ["island"])
+
+    def voyage(ships: list[Ship]):
+        return sail(OwnShip(0, 0, NORTH, 2.0), Goal(0, 1000), ships, SEAMANSHIP,
+                    static=island, lag_s=1.5, max_steps=3000)
+
+    passage = voyage([])
+    v = voyage([Ship("port", -510.0, 680.0, EAST, 1.5)])
+    assert v.reached and v.min_distance_m() >= MARGIN_M
+    stood = [k for k, r in enumerate(v.reasons) if r.startswith("standing on for port")]
+    assert len(stood) > 500 and stood[0] > 300  # from 76 s on, beside the island
+    worst_deg = 0.0
+    for k in stood:
+        j = int(((passage.xy_m - v.xy_m[k]) ** 2).sum(axis=1).argmin())
+        off = math.degrees(math.remainder(v.heading_rad[k] - passage.heading_rad[j], 2 * math.pi))
+        worst_deg = max(worst_deg, abs(off))
+    assert worst_deg < 2.0, f"{worst_deg:.1f} deg off the passage while standing on"

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from papf_companion.planning.seamanship import advise
 from papf_companion.planning.traffic import Traffic, TrafficContact
 
@@ -43,11 +45,11 @@ def test_no_stand_on_without_a_risk_of_collision() -> None:
     """A ship from port on 030 that passes 90 m off (centres) on our course, which is the
     goal's: rule 17 does not apply, the course is not held for it."""
     ship = vessel("P", -100.0, 120.0, 30.0, 2.0, situation="crossing_stand_on",
-                  role="stand_on", pass_side="none", reference_course_enu_rad=math.radians(60.0))
+                  role="stand_on", pass_side="none")
     advice, _ = advise(0.0, 0.0, math.pi / 2, 2.0, GOAL, Traffic((ship,)), CRUISE, V_MIN, None)
     assert advice.action == ""
     # The same ship 60 m further south passes 32 m off: stood on for, on the course held.
     risky = vessel("P", -100.0, 60.0, 30.0, 2.0, situation="crossing_stand_on",
-                   role="stand_on", pass_side="none", reference_course_enu_rad=math.pi / 2)
+                   role="stand_on", pass_side="none")
     held, _ = advise(0.0, 0.0, math.pi / 2, 2.0, GOAL, Traffic((risky,)), CRUISE, V_MIN, None)
-    assert held.action == "stand_on" and held.course_enu_rad == math.pi / 2
+    assert held.action == "stand_on" and held.course_enu_rad == pytest.approx(math.pi / 2)
