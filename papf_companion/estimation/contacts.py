@@ -11,8 +11,10 @@ AIS simulator reports a heading and SOG that disagree with how its vessels move)
 COG the velocity comes from the positions alone. A first report's COG/SOG seeds the velocity
 loosely (`seed_vel_std_mps`), and a COG/SOG that contradicts an established track is left out
 of that update (position only), so odd units or a confused receiver cannot drag a track off
-its positions. A gate rejects position jumps per track, and a run of consistent jumps
-restarts the track (an MMSI reused, or a receiver that was wrong before).
+its positions; a run of such reports that the positions agree with is a manoeuvre (a vessel
+getting under way, a hard turn: `manoeuvre.py`), and opens the track's velocity to them.
+A gate rejects position jumps per track, and a run of consistent jumps restarts the track
+(an MMSI reused, or a receiver that was wrong before).
 
 Defaults, and why:
 - expire under way after 60 s (two Class B intervals, six Class A ones); expire slow or
@@ -31,11 +33,14 @@ from dataclasses import dataclass
 from papf_companion.estimation.cpa import cpa_tcpa
 from papf_companion.estimation.cv import ConstantVelocityFilter, continuous_accel_noise
 from papf_companion.estimation.jumps import JumpStreak
+from papf_companion.estimation.manoeuvre import ManoeuvreWatch
 from papf_companion.estimation.samples import AisSample, UpdateResult, check_positive_params
 from papf_companion.geodesy import LocalFrame
 
 CHI2_2DOF_999 = 13.8155
 """99.9 % quantile of the chi-square distribution with 2 degrees of freedom."""
+CHI2_2DOF_95 = 5.9915
+"""Its 95 % quantile."""
 STATIONARY_NAV_STATUSES = frozenset({1, 5, 6})
 """AIS navigational status: anchored, moored, aground (reported every 3 min)."""
 
@@ -59,11 +64,22 @@ class ContactParams:
     init_vel_std_mps: float = 5.0
     """Velocity uncertainty of a first report without usable COG/SOG."""
     gate_chi2: float = CHI2_2DOF_999
+    manoeuvre_chi2: float = CHI2_2DOF_95
+    """A COG/SOG this far from the track (squared Mahalanobis, 2 dof) counts toward a
+    manoeuvre: well past the noise (5 % of consistent reports), below the gate."""
+    manoeuvre_reports: int = 2
+    """Consecutive gated-out COG/SOG reports, agreeing with each other and with the
+    positions, that make a manoeuvre (`manoeuvre.py`)."""
+    manoeuvre_consistency_mps: float = 0.5
+    """How far two consecutive reported velocities may differ and still be one manoeuvre."""
     reset_after_rejections: int = 3
     jump_consistency_m: float = 50.0
     expire_under_way_s: float = 60.0
     expire_slow_s: float = 210.0
     slow_speed_mps: float = 1.0
+    stopped_speed_mps: float = 0.2
+    """A reported SOG under this is a vessel at rest; one that then reports more is getting
+    under way, and its velocity restarts from that report (about 0.4 kn, AIS's "stopped")."""
     default_length_m: float = 20.0
     default_beam_m: float = 6.0
     duplicate_window_s: float = 1.5
@@ -71,7 +87,7 @@ class ContactParams:
     (tslc is whole seconds, so the dates of a re-send wobble by up to a second)."""
 
     def __post_init__(self) -> None:
-        check_positive_params(self, whole_numbers=("reset_after_rejections",))
+        check_positive_params(self, whole_numbers=("reset_after_rejections", "manoeuvre_reports"))
 
 
 @dataclass(frozen=True)
@@ -102,6 +118,7 @@ class ContactTrack:
 class _Track:
     filter: ConstantVelocityFilter
     streak: JumpStreak
+    manoeuvre: ManoeuvreWatch
     last_report_t_s: float
     last_lat_lon: tuple[float, float]
     last_speed_mps: float | None
@@ -191,10 +208,27 @@ class ContactTracker:
         note = "ok"
         if velocity is not None:
             d2_v = track.filter.velocity_gate(report_t, velocity, vel_var)
-            if d2_v > p.gate_chi2:
+            state = track.filter.prediction(report_t)
+            was_stopped = (track.last_speed_mps is not None
+                           and track.last_speed_mps < p.stopped_speed_mps)
+            if was_stopped and sample.speed_mps is not None \
+                    and sample.speed_mps >= p.stopped_speed_mps:
+                # Getting under way: a constant-velocity model would date the move from the
+                # last report at rest, and the positions would hold the velocity near zero.
+                track.filter.reseed_velocity(report_t, velocity,
+                                             max(vel_var, p.seed_vel_std_mps**2))
+                track.manoeuvre.clear()
                 velocity = None
-                note = (f"ok, position only: COG/SOG disagree with the track (gate {d2_v:.1f} "
-                        f"> {p.gate_chi2:.1f})")
+                note = "ok, under way: velocity restarted from COG/SOG"
+            elif track.manoeuvre.add(report_t, x, y, velocity, d2_v > p.manoeuvre_chi2,
+                                   (state.vx_mps, state.vy_mps)):
+                track.filter.open_velocity(report_t, max(vel_var, p.seed_vel_std_mps**2))
+                note = (f"ok, manoeuvre: {p.manoeuvre_reports} COG/SOG reports in a row "
+                        "disagreed with the track and its positions agree with them")
+            elif d2_v > p.gate_chi2:
+                velocity = None
+                note = (f"ok, position only: COG/SOG disagree with the track (gate "
+                        f"{d2_v:.1f} > {p.gate_chi2:.1f})")
         track.filter.update(report_t, x, y, pos_var, velocity, vel_var)
         track.last_report_t_s = report_t
         track.last_lat_lon = (sample.lat_deg, sample.lon_deg)
@@ -220,6 +254,7 @@ class ContactTracker:
             filter=ConstantVelocityFilter(x, y, vx, vy, pos_var, vel_var0,
                                           continuous_accel_noise(p.accel_psd_m2ps3), report_t),
             streak=JumpStreak(p.jump_consistency_m),
+            manoeuvre=ManoeuvreWatch(p.manoeuvre_consistency_mps, p.manoeuvre_reports),
             last_report_t_s=report_t,
             last_lat_lon=(sample.lat_deg, sample.lon_deg),
             last_speed_mps=sample.speed_mps,

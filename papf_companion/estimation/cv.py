@@ -162,6 +162,25 @@ class ConstantVelocityFilter:
             self._ay.predict(dt, *q)
             self.t_s = t_s
 
+    def open_velocity(self, t_s: float, vel_var_m2ps2: float) -> None:
+        """Predict to t_s, then widen the velocity uncertainty to at least vel_var_m2ps2 and
+        forget its correlation with the position: a detected manoeuvre (the white-acceleration
+        model cannot follow a vessel getting under way or turning hard), so the next velocity
+        measurement is weighed against a loose prior instead of being gated out."""
+        self.advance(t_s)
+        for axis in (self._ax, self._ay):
+            axis.b = 0.0
+            axis.c = max(axis.c, vel_var_m2ps2)
+
+    def reseed_velocity(self, t_s: float, velocity_mps: tuple[float, float],
+                        vel_var_m2ps2: float) -> None:
+        """Predict to t_s, then restart the velocity from a measurement, uncorrelated with the
+        position: the vessel changed its motion (it got under way), so the positions before
+        say nothing about its velocity now."""
+        self.advance(t_s)
+        for axis, v in ((self._ax, velocity_mps[0]), (self._ay, velocity_mps[1])):
+            axis.rate, axis.b, axis.c = float(v), 0.0, vel_var_m2ps2
+
     def position_gate(self, t_s: float, x_m: float, y_m: float, pos_var_m2: float) -> float:
         """Squared Mahalanobis distance of a position measured at t_s from the prediction.
 
