@@ -11,8 +11,11 @@ AIS simulator reports a heading and SOG that disagree with how its vessels move)
 COG the velocity comes from the positions alone. A first report's COG/SOG seeds the velocity
 loosely (`seed_vel_std_mps`), and a COG/SOG that contradicts an established track is left out
 of that update (position only), so odd units or a confused receiver cannot drag a track off
-its positions; a run of such reports that the positions agree with is a manoeuvre (a vessel
-getting under way, a hard turn: `manoeuvre.py`), and opens the track's velocity to them.
+its positions; a run of such reports that the positions agree with is a manoeuvre (a hard
+turn: `manoeuvre.py`), and opens the track's velocity to them. A vessel at rest that reports
+a SOG of `under_way_speed_mps` is getting under way: its velocity restarts from that report,
+because a constant-velocity model dates the move from its last report at rest and the
+positions then hold the velocity down (a 2 m/s ship read 1.1 m/s, then 1.6 m/s 10 s later).
 A gate rejects position jumps per track, and a run of consistent jumps restarts the track
 (an MMSI reused, or a receiver that was wrong before).
 
@@ -78,8 +81,12 @@ class ContactParams:
     expire_slow_s: float = 210.0
     slow_speed_mps: float = 1.0
     stopped_speed_mps: float = 0.2
-    """A reported SOG under this is a vessel at rest; one that then reports more is getting
-    under way, and its velocity restarts from that report (about 0.4 kn, AIS's "stopped")."""
+    """A reported SOG under this is a vessel at rest (about 0.4 kn, AIS's "stopped")."""
+    under_way_speed_mps: float = 0.5
+    """A vessel at rest that then reports this SOG or more is getting under way, and its
+    velocity restarts from that report. Between the two it is still at rest: a vessel
+    drifting or swinging at anchor reports SOG on both sides of `stopped_speed_mps`, and
+    restarting on each would throw its velocity away for one noisy report (about 1 kn)."""
     default_length_m: float = 20.0
     default_beam_m: float = 6.0
     duplicate_window_s: float = 1.5
@@ -88,6 +95,9 @@ class ContactParams:
 
     def __post_init__(self) -> None:
         check_positive_params(self, whole_numbers=("reset_after_rejections", "manoeuvre_reports"))
+        if self.under_way_speed_mps < self.stopped_speed_mps:
+            raise ValueError(f"under_way_speed_mps ({self.under_way_speed_mps}) must be >= "
+                             f"stopped_speed_mps ({self.stopped_speed_mps})")
 
 
 @dataclass(frozen=True)
@@ -123,6 +133,8 @@ class _Track:
     last_lat_lon: tuple[float, float]
     last_speed_mps: float | None
     nav_status: int
+    at_rest: bool = False
+    """Reported below `stopped_speed_mps` and not yet `under_way_speed_mps` since."""
     name: str = ""
     heading_enu_rad: float | None = None
     length_m: float | None = None
@@ -209,10 +221,8 @@ class ContactTracker:
         if velocity is not None:
             d2_v = track.filter.velocity_gate(report_t, velocity, vel_var)
             state = track.filter.prediction(report_t)
-            was_stopped = (track.last_speed_mps is not None
-                           and track.last_speed_mps < p.stopped_speed_mps)
-            if was_stopped and sample.speed_mps is not None \
-                    and sample.speed_mps >= p.stopped_speed_mps:
+            if track.at_rest and sample.speed_mps is not None \
+                    and sample.speed_mps >= p.under_way_speed_mps:
                 # Getting under way: a constant-velocity model would date the move from the
                 # last report at rest, and the positions would hold the velocity near zero.
                 track.filter.reseed_velocity(report_t, velocity,
@@ -233,8 +243,18 @@ class ContactTracker:
         track.last_report_t_s = report_t
         track.last_lat_lon = (sample.lat_deg, sample.lon_deg)
         track.last_speed_mps = sample.speed_mps
+        track.at_rest = self._at_rest(track.at_rest, sample.speed_mps)
         track.n_reports += 1
         return UpdateResult(True, note)
+
+    def _at_rest(self, was_at_rest: bool, speed_mps: float | None) -> bool:
+        """At rest below `stopped_speed_mps`, under way from `under_way_speed_mps`, and
+        between the two (or without a SOG) as before."""
+        if speed_mps is None:
+            return was_at_rest
+        if speed_mps < self.params.stopped_speed_mps:
+            return True
+        return was_at_rest and speed_mps < self.params.under_way_speed_mps
 
     def _new_track(
         self,
@@ -259,6 +279,7 @@ class ContactTracker:
             last_lat_lon=(sample.lat_deg, sample.lon_deg),
             last_speed_mps=sample.speed_mps,
             nav_status=sample.nav_status,
+            at_rest=self._at_rest(False, sample.speed_mps),
         )
         self._static(track, sample)
         return track

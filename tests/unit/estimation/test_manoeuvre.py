@@ -78,3 +78,37 @@ def test_the_watch_needs_agreeing_reports_in_a_row() -> None:
     # positions that side with the track, not the reports, are no manoeuvre
     assert not watch.add(0.0, 0.0, 0.0, (0.0, 4.0), True, (0.0, 2.0))
     assert not watch.add(3.0, 0.0, 6.0, (0.0, 4.0), True, (0.0, 2.0))
+
+
+def test_a_drifting_vessel_keeps_its_track_instead_of_restarting() -> None:
+    """Drifting east at 0.15 m/s, SOG reported on both sides of the 0.2 m/s "stopped" line:
+    still at rest, so no report restarts the velocity (each restart would seed it from one
+    noisy report), and the track stays a slow one."""
+    trk = ContactTracker(ContactParams(), FRAME)
+    sogs = (0.1, 0.3, 0.15, 0.35, 0.1, 0.25, 0.05, 0.4, 0.2, 0.1)
+    for k, sog in enumerate(sogs):
+        t_s = 10.0 * k
+        r = trk.update(sample(0.15 * t_s, 0.0, speed_mps=sog, cog_enu_rad=0.3 * (-1) ** k,
+                              position_accurate=True), t_s)
+        assert r.accepted and "under way" not in r.reason
+    assert only(trk.tracks(90.0)).speed_mps < 0.4
+
+
+def test_a_vessel_gathering_way_slowly_restarts_once_under_way() -> None:
+    """0, 0.3, 0.45 m/s (still at rest: below the 0.5 m/s under way), then 1.0 m/s east: the
+    velocity restarts at that report, not at the first one past "stopped"."""
+    trk = ContactTracker(ContactParams(), FRAME)
+    reasons = []
+    for t_s, x_m, sog in ((0.0, 0.0, 0.0), (10.0, 1.5, 0.3), (20.0, 5.25, 0.45),
+                          (30.0, 12.5, 1.0)):
+        r = trk.update(sample(x_m, 0.0, speed_mps=sog, cog_enu_rad=0.0,
+                              position_accurate=True), t_s)
+        reasons.append(r.reason)
+    assert ["under way" in r for r in reasons] == [False, False, False, True]
+    track = only(trk.tracks(30.0))
+    assert (track.vx_mps, track.vy_mps) == pytest.approx((1.0, 0.0), abs=0.05)
+
+
+def test_under_way_is_not_below_stopped() -> None:
+    with pytest.raises(ValueError, match="under_way_speed_mps"):
+        ContactParams(stopped_speed_mps=0.5, under_way_speed_mps=0.3)
