@@ -11,8 +11,13 @@ AIS simulator reports a heading and SOG that disagree with how its vessels move)
 COG the velocity comes from the positions alone. A first report's COG/SOG seeds the velocity
 loosely (`seed_vel_std_mps`), and a COG/SOG that contradicts an established track is left out
 of that update (position only), so odd units or a confused receiver cannot drag a track off
-its positions. A gate rejects position jumps per track, and a run of consistent jumps
-restarts the track (an MMSI reused, or a receiver that was wrong before).
+its positions; a run of such reports that the positions agree with is a manoeuvre (a hard
+turn: `manoeuvre.py`), and opens the track's velocity to them. A vessel at rest that reports
+a SOG of `under_way_speed_mps` is getting under way: its velocity restarts from that report,
+because a constant-velocity model dates the move from its last report at rest and the
+positions then hold the velocity down (a 2 m/s ship read 1.1 m/s, then 1.6 m/s 10 s later).
+A gate rejects position jumps per track, and a run of consistent jumps restarts the track
+(an MMSI reused, or a receiver that was wrong before).
 
 Defaults, and why:
 - expire under way after 60 s (two Class B intervals, six Class A ones); expire slow or
@@ -31,11 +36,14 @@ from dataclasses import dataclass
 from papf_companion.estimation.cpa import cpa_tcpa
 from papf_companion.estimation.cv import ConstantVelocityFilter, continuous_accel_noise
 from papf_companion.estimation.jumps import JumpStreak
+from papf_companion.estimation.manoeuvre import ManoeuvreWatch
 from papf_companion.estimation.samples import AisSample, UpdateResult, check_positive_params
 from papf_companion.geodesy import LocalFrame
 
 CHI2_2DOF_999 = 13.8155
 """99.9 % quantile of the chi-square distribution with 2 degrees of freedom."""
+CHI2_2DOF_95 = 5.9915
+"""Its 95 % quantile."""
 STATIONARY_NAV_STATUSES = frozenset({1, 5, 6})
 """AIS navigational status: anchored, moored, aground (reported every 3 min)."""
 
@@ -59,11 +67,26 @@ class ContactParams:
     init_vel_std_mps: float = 5.0
     """Velocity uncertainty of a first report without usable COG/SOG."""
     gate_chi2: float = CHI2_2DOF_999
+    manoeuvre_chi2: float = CHI2_2DOF_95
+    """A COG/SOG this far from the track (squared Mahalanobis, 2 dof) counts toward a
+    manoeuvre: well past the noise (5 % of consistent reports), below the gate."""
+    manoeuvre_reports: int = 2
+    """Consecutive gated-out COG/SOG reports, agreeing with each other and with the
+    positions, that make a manoeuvre (`manoeuvre.py`)."""
+    manoeuvre_consistency_mps: float = 0.5
+    """How far two consecutive reported velocities may differ and still be one manoeuvre."""
     reset_after_rejections: int = 3
     jump_consistency_m: float = 50.0
     expire_under_way_s: float = 60.0
     expire_slow_s: float = 210.0
     slow_speed_mps: float = 1.0
+    stopped_speed_mps: float = 0.2
+    """A reported SOG under this is a vessel at rest (about 0.4 kn, AIS's "stopped")."""
+    under_way_speed_mps: float = 0.5
+    """A vessel at rest that then reports this SOG or more is getting under way, and its
+    velocity restarts from that report. Between the two it is still at rest: a vessel
+    drifting or swinging at anchor reports SOG on both sides of `stopped_speed_mps`, and
+    restarting on each would throw its velocity away for one noisy report (about 1 kn)."""
     default_length_m: float = 20.0
     default_beam_m: float = 6.0
     duplicate_window_s: float = 1.5
@@ -71,7 +94,10 @@ class ContactParams:
     (tslc is whole seconds, so the dates of a re-send wobble by up to a second)."""
 
     def __post_init__(self) -> None:
-        check_positive_params(self, whole_numbers=("reset_after_rejections",))
+        check_positive_params(self, whole_numbers=("reset_after_rejections", "manoeuvre_reports"))
+        if self.under_way_speed_mps < self.stopped_speed_mps:
+            raise ValueError(f"under_way_speed_mps ({self.under_way_speed_mps}) must be >= "
+                             f"stopped_speed_mps ({self.stopped_speed_mps})")
 
 
 @dataclass(frozen=True)
@@ -102,10 +128,13 @@ class ContactTrack:
 class _Track:
     filter: ConstantVelocityFilter
     streak: JumpStreak
+    manoeuvre: ManoeuvreWatch
     last_report_t_s: float
     last_lat_lon: tuple[float, float]
     last_speed_mps: float | None
     nav_status: int
+    at_rest: bool = False
+    """Reported below `stopped_speed_mps` and not yet `under_way_speed_mps` since."""
     name: str = ""
     heading_enu_rad: float | None = None
     length_m: float | None = None
@@ -191,16 +220,41 @@ class ContactTracker:
         note = "ok"
         if velocity is not None:
             d2_v = track.filter.velocity_gate(report_t, velocity, vel_var)
-            if d2_v > p.gate_chi2:
+            state = track.filter.prediction(report_t)
+            if track.at_rest and sample.speed_mps is not None \
+                    and sample.speed_mps >= p.under_way_speed_mps:
+                # Getting under way: a constant-velocity model would date the move from the
+                # last report at rest, and the positions would hold the velocity near zero.
+                track.filter.reseed_velocity(report_t, velocity,
+                                             max(vel_var, p.seed_vel_std_mps**2))
+                track.manoeuvre.clear()
                 velocity = None
-                note = (f"ok, position only: COG/SOG disagree with the track (gate {d2_v:.1f} "
-                        f"> {p.gate_chi2:.1f})")
+                note = "ok, under way: velocity restarted from COG/SOG"
+            elif track.manoeuvre.add(report_t, x, y, velocity, d2_v > p.manoeuvre_chi2,
+                                   (state.vx_mps, state.vy_mps)):
+                track.filter.open_velocity(report_t, max(vel_var, p.seed_vel_std_mps**2))
+                note = (f"ok, manoeuvre: {p.manoeuvre_reports} COG/SOG reports in a row "
+                        "disagreed with the track and its positions agree with them")
+            elif d2_v > p.gate_chi2:
+                velocity = None
+                note = (f"ok, position only: COG/SOG disagree with the track (gate "
+                        f"{d2_v:.1f} > {p.gate_chi2:.1f})")
         track.filter.update(report_t, x, y, pos_var, velocity, vel_var)
         track.last_report_t_s = report_t
         track.last_lat_lon = (sample.lat_deg, sample.lon_deg)
         track.last_speed_mps = sample.speed_mps
+        track.at_rest = self._at_rest(track.at_rest, sample.speed_mps)
         track.n_reports += 1
         return UpdateResult(True, note)
+
+    def _at_rest(self, was_at_rest: bool, speed_mps: float | None) -> bool:
+        """At rest below `stopped_speed_mps`, under way from `under_way_speed_mps`, and
+        between the two (or without a SOG) as before."""
+        if speed_mps is None:
+            return was_at_rest
+        if speed_mps < self.params.stopped_speed_mps:
+            return True
+        return was_at_rest and speed_mps < self.params.under_way_speed_mps
 
     def _new_track(
         self,
@@ -220,10 +274,12 @@ class ContactTracker:
             filter=ConstantVelocityFilter(x, y, vx, vy, pos_var, vel_var0,
                                           continuous_accel_noise(p.accel_psd_m2ps3), report_t),
             streak=JumpStreak(p.jump_consistency_m),
+            manoeuvre=ManoeuvreWatch(p.manoeuvre_consistency_mps, p.manoeuvre_reports),
             last_report_t_s=report_t,
             last_lat_lon=(sample.lat_deg, sample.lon_deg),
             last_speed_mps=sample.speed_mps,
             nav_status=sample.nav_status,
+            at_rest=self._at_rest(False, sample.speed_mps),
         )
         self._static(track, sample)
         return track
