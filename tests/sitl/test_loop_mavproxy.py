@@ -2,12 +2,13 @@
 service in lockstep, MAVProxy watching on its own connection (it never joins the lockstep,
 so it never holds the simulation back).
 
-A lockstep ground-station client paces the voyage: it lets simulated time run only once
-MAVProxy is connected, and until the head-on encounter is over. Then MAVProxy is told
-`mode MANUAL` on its console, as an operator would type it; the service must yield. MAVProxy's
-own tlog must hold the companion's heartbeat, its intent texts in order and its named values.
+MAVProxy connects before the service starts, while the clock stands still, so the voyage
+begins at the service's join and is the same on any machine. An operator client watches it
+until the head-on encounter is over, then joins the lockstep (time now runs as it reads) and
+tells MAVProxy `mode MANUAL` on its console, as an operator would type it; the service must
+yield. MAVProxy's own tlog must hold the companion's heartbeat, its intent texts in order and
+its named values.
 """
-
 from __future__ import annotations
 
 import glob
@@ -22,7 +23,8 @@ from typing import Any
 import pytest
 from pymavlink import mavutil
 from sitl.limits import SPEEDUP
-from support.loop import gcs, run_loop, tlog_messages
+from support.loop import run_loop, tlog_messages
+from support.mavclient import join_lockstep
 from support.processes import BIN, SitlProcess
 
 pytestmark = pytest.mark.sitl
@@ -33,6 +35,9 @@ MAVPROXY = (255, 230)
 MANUAL = 0
 GUARD_S = 90.0
 """Wall seconds a wait may take before the test counts as hung (never decides a result)."""
+REPLY_BUDGET_S = 60.0
+"""The simulator's lockstep budget: how long the clock waits for a first client to join, and
+for a joined one to answer, before it goes on without (never reached unless hung)."""
 
 
 def mavproxy_tlog_messages(root: Path) -> list[Any]:
@@ -64,8 +69,10 @@ def test_mavproxy_sees_the_service_s_intent_and_its_mode_change_makes_it_yield(
     mp_dir.mkdir()
     procs: list[subprocess.Popen[str]] = []
 
-    def operator(sitl: SitlProcess, service: subprocess.Popen[str]) -> dict[str, Any]:
-        pacer = gcs(sitl.port)  # joined to the lockstep: time runs as it reads
+    def mavproxy_on_the_link(sitl: SitlProcess) -> None:
+        """Before the service starts: nobody has joined, so the clock stands still (for the
+        reply budget) while MAVProxy connects, and the voyage, started by the service's join,
+        is the same however long MAVProxy took."""
         mp = subprocess.Popen(
             [sys.executable, str(BIN / "mavproxy.py"), f"--master=tcp:127.0.0.1:{sitl.port}",
              "--state-basedir", str(mp_dir), "--aircraft", "boat"], cwd=mp_dir,
@@ -75,25 +82,44 @@ def test_mavproxy_sees_the_service_s_intent_and_its_mode_change_makes_it_yield(
         assert mp.stdin is not None
         mp.stdin.write("set flushlogs 1\n")  # every packet reaches its tlog as it arrives
         mp.stdin.flush()
+        watch = mavutil.mavlink_connection(f"tcp:127.0.0.1:{sitl.port}", source_system=254,
+                                           autoreconnect=False)  # reads, never joins
+        try:
+            end = time.monotonic() + GUARD_S
+            while time.monotonic() < end:
+                msg = watch.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+                if msg is not None and who(msg) == MAVPROXY:
+                    return
+            raise AssertionError("MAVProxy never came on the link")
+        finally:
+            watch.close()
+
+    def operator(sitl: SitlProcess, service: subprocess.Popen[str]) -> dict[str, Any]:
+        (mp,) = procs
+        assert mp.stdin is not None
+        # Watching until the head-on encounter is over, then joined to the lockstep, so the
+        # voyage waits while MAVProxy relays the operator's command.
+        op = mavutil.mavlink_connection(f"tcp:127.0.0.1:{sitl.port}", source_system=255,
+                                        source_component=190, autoreconnect=False)
+        # a ground station's heartbeat teaches the simulator's router a route to this link,
+        # so broadcasts (the companion's texts) come out on it too
+        op.mav.heartbeat_send(mavutil.mavlink.MAV_TYPE_GCS, mavutil.mavlink.MAV_AUTOPILOT_INVALID,
+                              0, 0, 0)
         texts: list[str] = []
         modes: list[int] = []
         try:
             end = time.monotonic() + GUARD_S
-            state = "wait_mavproxy"
+            state = "voyage"
             while time.monotonic() < end and state != "yielded":
-                msg = pacer.recv_match(type=["HEARTBEAT", "STATUSTEXT"], blocking=True,
-                                       timeout=0.5)
+                msg = op.recv_match(type=["HEARTBEAT", "STATUSTEXT"], blocking=True,
+                                    timeout=0.5)
                 if msg is None:
                     continue
                 if msg.get_type() == "STATUSTEXT" and who(msg) == COMPANION:
                     texts.append(msg.text)
-                if state == "wait_mavproxy":
-                    if msg.get_type() == "HEARTBEAT" and who(msg) == MAVPROXY:
-                        state = "voyage"
-                    else:
-                        time.sleep(0.05)  # hold simulated time until MAVProxy is on the link
-                elif state == "voyage":
+                if state == "voyage":
                     if any(t.startswith(f"Clear of {HEAD_ON}") for t in texts):
+                        join_lockstep(op)  # time now runs as this client reads
                         mp.stdin.write("mode MANUAL\n")
                         mp.stdin.flush()
                         state = "mode"
@@ -105,13 +131,14 @@ def test_mavproxy_sees_the_service_s_intent_and_its_mode_change_makes_it_yield(
             while time.monotonic() < end and not mavproxy_logged(mp_dir, "Yielded"):
                 time.sleep(0.2)  # MAVProxy reads and logs at its own pace, the machine's load
         finally:
-            pacer.close()
+            op.close()
             service.send_signal(signal.SIGTERM)
         return {"texts": texts, "modes": modes}
 
     try:
         result = run_loop(tmp_path, "head_on.yaml", speedup=SPEEDUP, max_wall_s=GUARD_S,
-                          during=operator)
+                          before=mavproxy_on_the_link, during=operator,
+                          sitl_args=("--lockstep-timeout-s", str(REPLY_BUDGET_S)))
     finally:
         for p in procs:
             if p.poll() is None:
